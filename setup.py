@@ -1,10 +1,14 @@
-"""Build step for the optional C stepping kernel (everything else is in pyproject.toml).
+"""Build step for the optional C kernels (everything else is in pyproject.toml).
 
-The kernel is an optimisation: when no C compiler is available the build goes on without it
-and the orchestrator steps FMUs with its Python loop (same results, slower).
+The kernels (the orchestrator's stepping loop, the nonlinear washout's batched table step) are
+optimisations: when no C compiler is available the build goes on without it
+and the orchestrator steps FMUs with its Python loop, the washout with numpy (same results, slower).
 """
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("cuesim.orchestrator._kernel", ["orchestrator/_kernel.c"], optional=True,
-                             extra_compile_args=["-O2"])])
+setup(ext_modules=[
+    Extension("cuesim.orchestrator._kernel", ["orchestrator/_kernel.c"], optional=True, extra_compile_args=["-O2"]),
+    Extension("cuesim.models.cueing._nlbatch", ["sources/cueing/_nlbatch.c"], optional=True,
+              extra_compile_args=["-O2"]),
+])

@@ -14,6 +14,8 @@ seed's comparison baseline.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 
@@ -26,6 +28,11 @@ from .nonlinear_design import (NonlinearDesign, NonlinearModeWeights, NonlinearP
 from .optimal import MODE_NAMES, mode_inputs
 from .riccati import make_solver, warm_start_energy
 from .scaling import Scaling
+
+try:  # the compiled batched step (setup.py builds it; without it the numpy path runs)
+    from . import _nlbatch
+except ImportError:  # pragma: no cover - a build without a C compiler
+    _nlbatch = None
 
 __all__ = ["NonlinearModeWeights", "NonlinearParams", "NonlinearDesign", "design_nonlinear_mode",
            "perceptual_error_model", "observer_form", "NonlinearWashout", "DIAGNOSTICS"]
@@ -187,123 +194,193 @@ class _TableBatch:
 
     Each mode's vectors live in one row of a padded array ``z`` (``x_r`` at ``[0, NR)``, ``u_A`` at
     ``[NR, NR + M)``, ``u_s`` at ``[NR + M, NR + 2M)``; unused entries stay zero and the matrices
-    have zero rows and columns there), so eq. 5.7's four quadratic forms are one product, the four
-    closed-loop steps one batched matrix product, and only a mode whose ``alpha`` changed
-    evaluates its table (one dot giving ``P``, ``G(P)`` and its step matrix, as
-    :meth:`_Mode._table_step`). The same numbers as the per-mode path, to round-off.
+    have zero rows and columns there), so eq. 5.7's four quadratic forms are one block-diagonal
+    product and the closed-loop steps one step matrix per row (``u_A`` carried over). Only a
+    mode whose ``alpha`` changed evaluates its table at the local coordinate ``s``: the step
+    matrix, cubic in ``s``, and the inner products ``|G(P)|^2``, ``<G(P), P>`` and ``|P|^2`` that
+    the energy and the residual need, polynomials in ``s`` of degree 12, 9 and 6 (``P`` is cubic
+    and ``G(P)`` of degree 6 on each interval, :func:`~.riccati._family`) whose coefficients
+    are the Gram products of ``P``'s and ``G``'s coefficients, formed off-line: no matrix
+    ``P`` or ``G(P)`` is formed on line. (``G`` vanishes with its derivative at both nodes of an
+    interval, so its coefficients are of the size of its values and the Gram sums do not
+    cancel; a test bounds the difference to the per-mode path, which forms ``G(P)``.)
+
+    The step runs in C (``_nlbatch.step``, built with the package) or, without the compiled
+    module, in numpy (:meth:`_step_numpy`, the reference: a test holds the two equal). Both
+    work on the same arrays: the state ``ws`` (``z``, per mode ``alpha energy residual
+    iterations``, the last solution's inner products, the evaluated step matrices), the
+    constants ``con`` and the tables ``tT`` (step matrix) and ``tS`` (inner products).
     """
 
-    def __init__(self, modes):
+    DEGREE = 12  # of |G(P)|^2 in s
+
+    def __init__(self, modes, compiled: bool = True):
         self.modes = modes
-        k = len(modes)
+        k = self.k = len(modes)
         self.NR, self.M = NR, M = max(md.nr for md in modes), max(md.m for md in modes)
-        self.nn = max(md.solver.Ps.shape[1] for md in modes) ** 2
-        Z = NR + 2 * M
-        self.idx = [np.r_[np.arange(md.nr), NR + np.arange(md.m), NR + M + np.arange(md.m)] for md in modes]
-        self.W_big = np.zeros((k * Z, k * Z))
+        self.Z = Z = NR + 2 * M
+        idx = [np.r_[np.arange(md.nr), NR + np.arange(md.m), NR + M + np.arange(md.m)] for md in modes]
+        W_big = np.zeros((k * Z, k * Z))
         for i, md in enumerate(modes):
-            g = i * Z + self.idx[i]
-            self.W_big[np.ix_(g, g)] = md.W
+            g = i * Z + idx[i]
+            W_big[np.ix_(g, g)] = md.W
+        self.W_big = W_big
         self.offsets = np.arange(k) * Z
         self.amax = np.array([md.alpha_max if md.active else 0.0 for md in modes])
         self.uidx = np.concatenate([i * Z + NR + np.arange(md.m) for i, md in enumerate(modes)])
-        self.problems = [md.d.problem for md in modes]
+        self.problems = problems = [md.d.problem for md in modes]
+        # per mode: 1 / node spacing, last interval, and the constants of RiccatiProblem.relative
+        inv = [1.0 / md.solver.dalpha if md.solver.alpha_max > 0 else 0.0 for md in modes]
+        last = [len(md.solver.alphas) - 2 for md in modes]
+        norms = [(p._nR, p._nA, math.sqrt(p.n), p._nS) for p in problems]
+        self._grid = list(zip(inv, last))
+        self._norms = norms
+        self.Kmax = max(last) + 1
+        self.con = np.concatenate([[k, Z, self.Kmax, self.uidx.size, 0, 0, 0, 0], self.uidx, W_big.ravel(),
+                                   self.amax, inv, last, np.ravel(norms)]).astype(float)
+        # the state: z, z_next, diagnostics (4 per mode), stats (3), has_stats, fresh, T (Z^2 per mode)
+        o = {}
+        pos = 0
+        for name, size in (("z", k * Z), ("zn", k * Z), ("diag", 4 * k), ("stats", 3 * k), ("has", k),
+                           ("fresh", 1), ("T", k * Z * Z)):
+            o[name] = (pos, pos + size)
+            pos += size
+        self._layout = o
+        self.ws = np.zeros(pos)
+        self._views()
+        self._c = _nlbatch.step if compiled and _nlbatch is not None else None
+        self._pw = np.ones(self.DEGREE + 1)
         self._h = None
         self.reset()
 
+    def _views(self) -> None:
+        ws, o, k, Z = self.ws, self._layout, self.k, self.Z
+        view = {name: ws[a:b] for name, (a, b) in o.items()}
+        self.z = view["z"].reshape(k, Z)
+        self._diag = view["diag"]
+        self._stats = view["stats"].reshape(k, 3)
+        self._has = view["has"]
+        self._fresh_flag = view["fresh"]
+        self.T = view["T"].reshape(k, Z, Z)
+
     def reset(self) -> None:
-        k, NR, M = len(self.modes), self.NR, self.M
-        self.z = np.zeros((k, NR + 2 * M))
-        self.alpha = [0.0] * k
-        self.energy = [0.0] * k
-        self.residual = [md.d.problem.residual(md.d.P0, 0.0) for md in self.modes]
-        self.stats = [None] * k          # (|G|^2, <G,P>, |P|^2) of the last solution
-        self._fresh = True
+        self.ws[:] = 0.0
+        d = self._diag.reshape(self.k, 4)
+        d[:, 2] = [md.d.problem.residual(md.d.P0, 0.0) for md in self.modes]
+        self._fresh_flag[0] = 1.0
+
+    # per-mode diagnostics (lists, for get_state and the tests)
+    @property
+    def alpha(self) -> list:
+        return self._diag[0::4].tolist()
+
+    @property
+    def energy(self) -> list:
+        return self._diag[1::4].tolist()
+
+    @property
+    def residual(self) -> list:
+        return self._diag[2::4].tolist()
+
+    def diagnostics(self) -> list:
+        """``alpha energy residual iterations`` of every mode, in mode order."""
+        return self._diag.tolist()
+
+    @staticmethod
+    def _gram_polynomials(Pc: np.ndarray, Gc: np.ndarray, degree: int) -> np.ndarray:
+        """Per interval the coefficients ``(interval, power, [|G|^2, <G,P>, |P|^2])``."""
+        out = np.zeros((Pc.shape[0], degree + 1, 3))
+        for col, (X, Y) in enumerate(((Gc, Gc), (Gc, Pc), (Pc, Pc))):
+            gram = np.einsum("kin,kjn->kij", X, Y)
+            for i in range(gram.shape[1]):
+                for j in range(gram.shape[2]):
+                    out[:, i + j, col] += gram[:, i, j]
+        return out
 
     def discretise(self, h: float) -> None:
-        NR, M, nn = self.NR, self.M, self.nn
-        R = NR + M
-        fused = []
+        NR, M, Z, D, k, Kmax = self.NR, self.M, self.Z, self.DEGREE, self.k, self.Kmax
+        tT = np.zeros((k, Kmax, 4, Z * Z))
+        tS = np.zeros((k, Kmax, D + 1, 3))
         for i, md in enumerate(self.modes):
             md.discretise(h)
             f = md._fused                                   # (interval, power, P | G | T)
             n2 = md.solver.Ps.shape[1] ** 2
             rc = md.nr + md.m
-            rows = np.r_[np.arange(md.nr), NR + np.arange(md.m)]
-            F = np.zeros(f.shape[:2] + (2 * nn + R * R,))
-            F[:, :, :n2] = f[:, :, :n2]
-            F[:, :, nn:nn + n2] = f[:, :, n2:2 * n2]
-            T = np.zeros(f.shape[:2] + (R, R))
-            T[:, :, rows[:, None], rows[None, :]] = f[:, :, 2 * n2:].reshape(f.shape[:2] + (rc, rc))
-            F[:, :, 2 * nn:] = T.reshape(f.shape[:2] + (-1,))
-            fused.append(np.ascontiguousarray(F))
-        self.fused = fused
-        self.v = np.zeros((len(self.modes), fused[0].shape[2]))
-        self.T = self.v[:, 2 * nn:].reshape(len(self.modes), R, R)
+            K = f.shape[0]
+            # the step matrix of the row z = (x_r, u_A, u_s): (x_r, u_A) -> (x_r', u_s'), u_A kept
+            src = np.r_[np.arange(md.nr), NR + np.arange(md.m)]
+            dst = np.r_[np.arange(md.nr), NR + M + np.arange(md.m)]
+            T = np.zeros((K, 4, Z, Z))
+            T[:, :, dst[:, None], src[None, :]] = f[:, :4, 2 * n2:].reshape(K, 4, rc, rc)
+            u = NR + np.arange(md.m)
+            T[:, 0, u, u] = 1.0
+            tT[i, :K] = T.reshape(K, 4, Z * Z)
+            tS[i, :K] = self._gram_polynomials(f[:, :4, :n2], f[:, :, n2:2 * n2], D)
+        self.tT, self.tS = tT, tS
         self._h = h
-        self._fresh = True
+        self._fresh_flag[0] = 1.0
 
     def step(self, h: float, v6) -> np.ndarray:
+        """One step with the mode inputs ``v6``; returns ``z`` (rows per mode)."""
         if step_changed(h, self._h):
             self.discretise(h)
+        if self._c is not None:
+            self._c(self.ws, self.con, self.tT, self.tS, v6)
+        else:
+            self._step_numpy(v6)
+        return self.z
+
+    def _step_numpy(self, v6) -> None:
+        """:meth:`step` in numpy (the reference of the compiled step and its fallback)."""
         z = self.z
         zf = z.reshape(-1)
         zf[self.uidx] = v6
         # the four quadratic forms of eq. 5.7 at once: block-diagonal W, row sums by reduceat
         a = np.add.reduceat(zf * self.W_big.dot(zf), self.offsets)
         alphas = np.minimum(np.maximum(a, 0.0), self.amax).tolist()
-        nn, v = self.nn, self.v
-        changed = False
-        for i, md in enumerate(self.modes):
-            ai = alphas[i]
-            if ai != self.alpha[i] or self._fresh:
-                k, s = md.solver.locate(ai)
-                np.dot(md.solver.powers(s), self.fused[i][k], out=v[i])
-                changed = True
+        diag, fresh, pw = self._diag, self._fresh_flag[0] != 0.0, self._pw
+        for i in range(self.k):
+            ai, prev = alphas[i], float(diag[4 * i])
+            if ai != prev or fresh:
+                inv, last = self._grid[i]
+                kk = min(int(ai * inv), last)
+                s = ai * inv - kk
+                pw[1:] = s ** np.arange(1, self.DEGREE + 1)
+                np.dot(pw[:4], self.tT[i, kk], out=self.T[i].reshape(-1))
+                gg, gp, pp = np.dot(pw, self.tS[i, kk]).tolist()
+                gg = max(gg, 0.0)
+                energy = (warm_start_energy(tuple(self._stats[i]), ai - prev) if self._has[i] else 0.0)
+                nR, nA, rn, nS = self._norms[i]
+                nP = math.sqrt(pp) if pp > 0.0 else 0.0
+                den = nR + 2.0 * (nA + ai * rn) * nP + nS * pp
+                diag[4 * i:4 * i + 3] = (ai, energy, math.sqrt(gg) / den if den > 0 else 0.0)
+                self._stats[i] = (gg, gp, pp)
+                self._has[i] = 1.0
             else:
-                self.energy[i] = 0.0
-        if changed:
-            # per mode the Gram matrix of (P, G(P)): [[|P|^2, <P,G>], [<G,P>, |G|^2]] in one product
-            PG = v[:, :2 * nn].reshape(len(self.modes), 2, nn)
-            gram = np.matmul(PG, PG.transpose(0, 2, 1)).tolist()
-            pp = [g[0][0] for g in gram]
-            gp = [g[0][1] for g in gram]
-            gg = [g[1][1] for g in gram]
-            for i in range(len(self.modes)):
-                ai = alphas[i]
-                if ai == self.alpha[i] and not self._fresh:
-                    continue
-                st = self.stats[i]
-                self.energy[i] = warm_start_energy(st, ai - self.alpha[i]) if st is not None else 0.0
-                self.residual[i] = self.problems[i].relative(gg[i], pp[i], ai)
-                self.stats[i] = (gg[i], gp[i], pp[i])
-                self.alpha[i] = ai
-            self._fresh = False
-        NR, M = self.NR, self.M
-        out = np.matmul(self.T, z[:, :NR + M, None])[:, :, 0]
-        z[:, :NR] = out[:, :NR]
-        z[:, NR + M:] = out[:, NR:]
-        return z
+                diag[4 * i + 1] = 0.0
+        self._fresh_flag[0] = 0.0
+        z[:] = np.matmul(self.T, z[:, :, None])[:, :, 0]
 
     def __getstate__(self):
-        # copies and pickles keep the buffer v, not its view T (a copied view would stop aliasing)
-        return {k: val for k, val in self.__dict__.items() if k != "T"}
+        # copies and pickles keep the buffer ws, not its views (a copied view would stop aliasing),
+        # nor the compiled function (restored by __setstate__)
+        skip = {"z", "_diag", "_stats", "_has", "_fresh_flag", "T", "_c"}
+        state = {key: val for key, val in self.__dict__.items() if key not in skip}
+        state["_compiled"] = self._c is not None
+        return state
 
     def __setstate__(self, state):
+        compiled = state.pop("_compiled", True)
         self.__dict__.update(state)
-        if "v" in state:
-            R = self.NR + self.M
-            self.T = self.v[:, 2 * self.nn:].reshape(len(self.modes), R, R)
+        self._c = _nlbatch.step if compiled and _nlbatch is not None else None
+        self._views()
 
     def get_state(self) -> dict:
-        return {"z": self.z.copy(), "alpha": list(self.alpha), "energy": list(self.energy),
-                "residual": list(self.residual), "stats": list(self.stats)}
+        return {"ws": self.ws.copy()}
 
     def set_state(self, st: dict) -> None:
-        self.z[:] = st["z"]
-        self.alpha, self.energy, self.residual = list(st["alpha"]), list(st["energy"]), list(st["residual"])
-        self.stats = [None if x is None else tuple(x) for x in st["stats"]]
-        self._fresh = True   # the tables are evaluated again at the next step
+        self.ws[:] = st["ws"]
+        self._fresh_flag[0] = 1.0   # the tables are evaluated again at the next step
 
 
 _EXTRA = ("omega_s_y", "a_s_x", "omega_s_x", "a_s_y", "omega_s_z", "a_s_z")
@@ -351,9 +428,7 @@ class NonlinearWashout(CueingAlgorithm):
         i = len(COMMAND_NAMES) + 7 + len(_EXTRA)
         b = self._batch
         if b is not None:
-            for j in range(len(self.modes)):
-                y[i], y[i + 1], y[i + 2], y[i + 3] = b.alpha[j], b.energy[j], b.residual[j], 0.0
-                i += 4
+            y[i:i + 4 * len(self.modes)] = b.diagnostics()
             return
         for md in self.modes:
             y[i], y[i + 1], y[i + 2], y[i + 3] = md.alpha, md.energy, md.residual, float(md.iterations)

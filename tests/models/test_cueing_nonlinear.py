@@ -12,6 +12,7 @@ import pytest
 from scipy import linalg, signal
 
 from cuesim.models.cueing import MODE_NAMES, NonlinearParams, NonlinearWashout, ParameterError, design_nonlinear_mode
+from cuesim.models.cueing import nonlinear as nonlinear_module
 from cuesim.models.cueing.nonlinear import perceptual_error_model
 from cuesim.models.perception import canal_perceived_tf
 
@@ -253,7 +254,48 @@ def test_the_batched_table_path_equals_the_per_mode_path():
              0.01 * math.sin(0.3 * t), 0.05 * math.sin(0.5 * t), 0, 0, 0, 0.0, 0.0, 0.0]
         a, b = batched.step(t, H, u), per_mode.step(t, H, u)
         assert a == pytest.approx(b, rel=1e-9, abs=1e-12)
+        # the residual from the Gram polynomials equals the one of the formed G(P) (values ~1e-21..1e-14;
+        # both are at the round-off floor of G's coefficients, about 1e-20 here)
+        for m in MODE_NAMES:
+            r = IX[f"riccati_residual_{m}"]
+            assert a[r] == pytest.approx(b[r], rel=1e-3, abs=1e-19)
     assert max(batched.y[IX[f"alpha_{m}"]] for m in MODE_NAMES) > 0
+
+
+def _varying(t):
+    return [0.5 * math.sin(0.4 * t), 0.3 * math.sin(0.6 * t), -G + 0.8 * math.sin(1.2 * t), 0.02 * math.sin(2 * t),
+            0.01 * math.sin(0.3 * t), 0.05 * math.sin(0.5 * t), 0, 0, 0, 0.02 * math.sin(0.2 * t),
+            0.03 * math.sin(0.3 * t), 0.0]
+
+
+@pytest.mark.skipif(nonlinear_module._nlbatch is None, reason="the compiled batched step is not built")
+def test_the_compiled_batched_step_equals_the_numpy_step():
+    compiled, reference = NonlinearWashout(), NonlinearWashout()
+    reference._batch._c = None
+    assert compiled._batch._c is not None
+    for k in range(800):
+        t = k * H
+        a, b = compiled.step(t, H, _varying(t)), reference.step(t, H, _varying(t))
+        # the energy (eq. 5.8 at the warm start) is a difference of nearby alphas: its last digits differ
+        assert a == pytest.approx(b, rel=1e-7, abs=1e-12)
+    # and after a state round trip (the FMU's get/set state) both go on alike
+    state = compiled.get_state()
+    reference.set_state(state)
+    for k in range(800, 900):
+        t = k * H
+        assert compiled.step(t, H, _varying(t)) == pytest.approx(reference.step(t, H, _varying(t)), rel=1e-7, abs=1e-12)
+
+
+@pytest.mark.skipif(nonlinear_module._nlbatch is None, reason="the compiled batched step is not built")
+def test_the_compiled_step_rejects_bad_arrays_and_inputs():
+    b = NonlinearWashout()._batch
+    b.discretise(H)
+    with pytest.raises(ValueError, match="6 values"):
+        nonlinear_module._nlbatch.step(b.ws, b.con, b.tT, b.tS, [0.0] * 5)
+    with pytest.raises(ValueError, match="too small"):
+        nonlinear_module._nlbatch.step(b.ws[:10], b.con, b.tT, b.tS, [0.0] * 6)
+    with pytest.raises(TypeError, match="float64"):
+        nonlinear_module._nlbatch.step(b.ws.astype(np.float32), b.con, b.tT, b.tS, [0.0] * 6)
 
 
 def test_a_deep_copy_continues_identically():
