@@ -13,16 +13,21 @@
  *   z <- T z
  *
  * Python calls it once per step; the per-call overhead of a dozen small numpy operations
- * (about 1 to 3 microseconds each) is what this removes. All state lives in one float64
- * array owned by Python (copies and pickles of the model stay plain numpy), the constants
- * and the tables in two more.
+ * (about 1 to 3 microseconds each) is what this removes, and the data it reads is kept small
+ * (each mode's own matrices, no padding): between two steps the rest of a simulation (JSBSim,
+ * the other models) evicts it from the caches, so every byte read is a byte fetched again.
+ * All state lives in one float64 array owned by Python (copies and pickles of the model stay
+ * plain numpy), the constants and the tables in three more.
  *
- * Layout (all float64):
- *   con: [k, Z, Kmax, n_u, 0...] header of 8, then uidx[n_u], W[(kZ)^2], amax[k], inv_dalpha[k],
- *        last_interval[k], norms[4k] (|R_1|, |A|, sqrt(n), |S|)
- *   ws:  z[kZ], zn[kZ], diag[4k] (alpha, energy, residual, iterations per mode), stats[3k],
- *        has_stats[k], fresh[1], T[k Z^2]
- *   tT:  [k][Kmax][4][Z^2]      tS: [k][Kmax][13][3]
+ * Layout (all float64; integers stored as doubles):
+ *   con: header [k, n_u, 0...] of 8; per mode 8 integers (z offset, nr, m, rc = nr + m, offset
+ *        of W in con, of T in ws, of its tT table, of its tS table); uidx[n_u]; per mode
+ *        amax, inv_dalpha, last_interval, |R_1|, |A|, sqrt(n), |S|; the W blocks (Z_i^2,
+ *        Z_i = nr + 2m, over the mode's z = (x_r, u_A, u_s))
+ *   ws:  z (the modes' z_i one after another), diag[4k] (alpha, energy, residual, iterations),
+ *        stats[3k], has_stats[k], fresh[1], scratch[rc_max], then the evaluated step matrices
+ *        T_i (rc_i^2: (x_r, u_A) -> (x_r', u_s'))
+ *   tT:  per mode [K_i][4][rc_i^2]      tS: per mode [K_i][13][3]
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -30,9 +35,12 @@
 #include <string.h>
 
 #define HDR 8
+#define PER_MODE 8
+#define CONSTS 7
 #define NPOW_T 4
 #define NPOW_S 13
 #define MAXK 8
+#define MAXRC 64
 
 static int get_buffer(PyObject *obj, Py_buffer *view, int writable, const char *name) {
     if (PyObject_GetBuffer(obj, view, (writable ? PyBUF_WRITABLE : 0) | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
@@ -61,19 +69,27 @@ static PyObject *nl_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     double *ws = (double *)bws.buf;
     const double *con = (const double *)bcon.buf;
     const double *tT = (const double *)bt.buf, *tS = (const double *)bs.buf;
-    const long k = (long)con[0], Z = (long)con[1], Kmax = (long)con[2], n_u = (long)con[3];
-    const long kZ = k * Z, ZZ = Z * Z;
-    const double *uidx = con + HDR;
-    const double *W = uidx + n_u;
-    const double *amax = W + kZ * kZ, *inv = amax + k, *last = inv + k, *norms = last + k;
-    double *z = ws, *zn = ws + kZ, *diag = zn + kZ, *stats = diag + 4 * k, *has = stats + 3 * k;
-    double *fresh = has + k, *T = fresh + 1;
-    if (k < 1 || k > MAXK || bcon.len / 8 < HDR + n_u + kZ * kZ + 7 * k ||
-        bws.len / 8 < 2 * kZ + 8 * k + 1 + k * ZZ ||
-        bt.len / 8 < k * Kmax * NPOW_T * ZZ || bs.len / 8 < k * Kmax * NPOW_S * 3) {
+    const Py_ssize_t n_ws = bws.len / 8, n_con = bcon.len / 8, n_tT = bt.len / 8, n_tS = bs.len / 8;
+    const long k = n_con >= HDR ? (long)con[0] : 0, n_u = n_con >= HDR ? (long)con[1] : 0;
+    const double *modes = con + HDR, *uidx = modes + PER_MODE * k, *cst = uidx + n_u;
+    long zlen = 0, rcmax = 0;
+    int ok = k >= 1 && k <= MAXK && n_con >= HDR + (PER_MODE + CONSTS) * k + n_u;
+    for (long i = 0; ok && i < k; ++i) {
+        const double *md = modes + PER_MODE * i;
+        long zo = (long)md[0], nr = (long)md[1], m = (long)md[2], rc = (long)md[3], Zi = nr + 2 * m;
+        long K = (long)cst[CONSTS * i + 2] + 1;
+        ok = rc == nr + m && rc <= MAXRC && zo >= 0 && (long)md[4] + Zi * Zi <= n_con && (long)md[5] >= 0 &&
+             (long)md[5] + rc * rc <= n_ws && (long)md[6] + K * NPOW_T * rc * rc <= n_tT &&
+             (long)md[7] + K * NPOW_S * 3 <= n_tS;
+        if (zo + Zi > zlen) zlen = zo + Zi;
+        if (rc > rcmax) rcmax = rc;
+    }
+    if (!ok || n_ws < zlen + 8 * k + 1 + rcmax) {
         PyErr_SetString(PyExc_ValueError, "step: arrays too small for the layout in con");
         goto done;
     }
+    double *z = ws, *diag = ws + zlen, *stats = diag + 4 * k, *has = stats + 3 * k, *fresh = has + k;
+    double *scratch = fresh + 1;
     PyObject *u = PySequence_Fast(args[4], "u must be a sequence");
     if (u == NULL) goto done;
     if (PySequence_Fast_GET_SIZE(u) != n_u) {
@@ -85,36 +101,42 @@ static PyObject *nl_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     for (long j = 0; j < n_u; ++j) {
         double x = PyFloat_AsDouble(items[j]);
         if (x == -1.0 && PyErr_Occurred()) { Py_DECREF(u); goto done; }
-        z[(long)uidx[j]] = x;
+        long at = (long)uidx[j];
+        if (at < 0 || at >= zlen) { PyErr_SetString(PyExc_ValueError, "step: input slot out of range"); Py_DECREF(u); goto done; }
+        z[at] = x;
     }
     Py_DECREF(u);
 
     for (long i = 0; i < k; ++i) {
-        const double *zi = z + i * Z;
-        /* eq. 5.7: the block i of the block-diagonal W */
+        const double *md = modes + PER_MODE * i, *c = cst + CONSTS * i;
+        const long nr = (long)md[1], m = (long)md[2], rc = (long)md[3], Zi = nr + 2 * m;
+        double *zi = z + (long)md[0];
+        const double *W = con + (long)md[4];
+        double *Ti = ws + (long)md[5];
+        /* eq. 5.7 as one quadratic form over the mode's z */
         double a = 0.0;
-        for (long p = 0; p < Z; ++p) {
-            const double *row = W + (i * Z + p) * kZ + i * Z;
+        for (long p = 0; p < Zi; ++p) {
+            const double *row = W + p * Zi;
             double acc = 0.0;
-            for (long q = 0; q < Z; ++q) acc += row[q] * zi[q];
+            for (long q = 0; q < Zi; ++q) acc += row[q] * zi[q];
             a += zi[p] * acc;
         }
-        if (!(a > 0.0)) a = 0.0;  /* also NaN: the table's end, as the numpy path's maximum */
-        if (a > amax[i]) a = amax[i];
+        if (!(a > 0.0)) a = 0.0;  /* also NaN */
+        if (a > c[0]) a = c[0];
         double *d = diag + 4 * i;
         if (a != d[0] || fresh[0] != 0.0) {
-            double r = a * inv[i];
+            double r = a * c[1];
             long kk = (long)r;
-            if (kk > (long)last[i]) kk = (long)last[i];
+            if (kk > (long)c[2]) kk = (long)c[2];
             if (kk < 0) kk = 0;
             double s = r - (double)kk, pw[NPOW_S];
             pw[0] = 1.0;
             for (int j = 1; j < NPOW_S; ++j) pw[j] = pw[j - 1] * s;
-            const double *Tc = tT + ((i * Kmax + kk) * NPOW_T) * ZZ;
-            double *Ti = T + i * ZZ;
-            for (long e = 0; e < ZZ; ++e)
-                Ti[e] = Tc[e] + s * (Tc[ZZ + e] + s * (Tc[2 * ZZ + e] + s * Tc[3 * ZZ + e]));
-            const double *Sc = tS + ((i * Kmax + kk) * NPOW_S) * 3;
+            const long rr = rc * rc;
+            const double *Tc = tT + (long)md[6] + kk * NPOW_T * rr;
+            for (long e = 0; e < rr; ++e)
+                Ti[e] = Tc[e] + s * (Tc[rr + e] + s * (Tc[2 * rr + e] + s * Tc[3 * rr + e]));
+            const double *Sc = tS + (long)md[7] + kk * NPOW_S * 3;
             double st[3] = {0.0, 0.0, 0.0};
             for (int j = 0; j < NPOW_S; ++j) {
                 st[0] += pw[j] * Sc[3 * j];
@@ -125,13 +147,12 @@ static PyObject *nl_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
             double *sp = stats + 3 * i;
             double energy = 0.0;
             if (has[i] != 0.0) {
-                double c = 2.0 * (a - d[0]);
-                double e2 = sp[0] - 2.0 * c * sp[1] + c * c * sp[2];
+                double cc = 2.0 * (a - d[0]);
+                double e2 = sp[0] - 2.0 * cc * sp[1] + cc * cc * sp[2];
                 energy = 0.5 * (e2 > 0.0 ? e2 : 0.0);
             }
-            const double *nm = norms + 4 * i;
             double nP = st[2] > 0.0 ? sqrt(st[2]) : 0.0;
-            double den = nm[0] + 2.0 * (nm[1] + a * nm[2]) * nP + nm[3] * st[2];
+            double den = c[3] + 2.0 * (c[4] + a * c[5]) * nP + c[6] * st[2];
             d[1] = energy;
             d[2] = den > 0.0 ? sqrt(st[0]) / den : 0.0;
             d[0] = a;
@@ -141,19 +162,17 @@ static PyObject *nl_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
             d[1] = 0.0;
         }
         d[3] = 0.0;
+        /* (x_r, u_A) -> (x_r', u_s'): x_r' in place of x_r, u_s' after u_A (kept) */
+        for (long p = 0; p < rc; ++p) {
+            const double *row = Ti + p * rc;
+            double acc = 0.0;
+            for (long q = 0; q < rc; ++q) acc += row[q] * zi[q];
+            scratch[p] = acc;
+        }
+        memcpy(zi, scratch, (size_t)nr * sizeof(double));
+        memcpy(zi + nr + m, scratch + nr, (size_t)m * sizeof(double));
     }
     fresh[0] = 0.0;
-    for (long i = 0; i < k; ++i) {
-        const double *Ti = T + i * ZZ, *zi = z + i * Z;
-        double *o = zn + i * Z;
-        for (long p = 0; p < Z; ++p) {
-            const double *row = Ti + p * Z;
-            double acc = 0.0;
-            for (long q = 0; q < Z; ++q) acc += row[q] * zi[q];
-            o[p] = acc;
-        }
-    }
-    memcpy(z, zn, (size_t)kZ * sizeof(double));
     Py_INCREF(Py_None);
     result = Py_None;
 done:

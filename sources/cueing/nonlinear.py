@@ -192,24 +192,25 @@ class _Mode:
 class _TableBatch:
     """The four modes of the table solver stepped together (the fast path of :class:`NonlinearWashout`).
 
-    Each mode's vectors live in one row of a padded array ``z`` (``x_r`` at ``[0, NR)``, ``u_A`` at
-    ``[NR, NR + M)``, ``u_s`` at ``[NR + M, NR + 2M)``; unused entries stay zero and the matrices
-    have zero rows and columns there), so eq. 5.7's four quadratic forms are one block-diagonal
-    product and the closed-loop steps one step matrix per row (``u_A`` carried over). Only a
-    mode whose ``alpha`` changed evaluates its table at the local coordinate ``s``: the step
-    matrix, cubic in ``s``, and the inner products ``|G(P)|^2``, ``<G(P), P>`` and ``|P|^2`` that
-    the energy and the residual need, polynomials in ``s`` of degree 12, 9 and 6 (``P`` is cubic
-    and ``G(P)`` of degree 6 on each interval, :func:`~.riccati._family`) whose coefficients
-    are the Gram products of ``P``'s and ``G``'s coefficients, formed off-line: no matrix
-    ``P`` or ``G(P)`` is formed on line. (``G`` vanishes with its derivative at both nodes of an
-    interval, so its coefficients are of the size of its values and the Gram sums do not
-    cancel; a test bounds the difference to the per-mode path, which forms ``G(P)``.)
+    Each mode's vector ``z_i = (x_r, u_A, u_s)`` (state, the step's input, the last command)
+    lies in one flat array ``z``, mode after mode. Per step and mode: ``alpha`` from eq. 5.7 as
+    one quadratic form ``z_i' W_i z_i``; only when ``alpha`` changed, its table evaluated at the
+    local coordinate ``s``: the step matrix ``(x_r, u_A) -> (x_r', u_s')``, cubic in ``s``, and
+    the inner products ``|G(P)|^2``, ``<G(P), P>`` and ``|P|^2`` that the energy and the residual
+    need, polynomials in ``s`` of degree 12, 9 and 6 (``P`` is cubic and ``G(P)`` of degree 6 on
+    each interval, :func:`~.riccati._family`) whose coefficients are the Gram products of
+    ``P``'s and ``G``'s coefficients, formed off-line: no matrix ``P`` or ``G(P)`` is formed on
+    line. (``G`` vanishes with its derivative at both nodes of an interval, so its coefficients
+    are of the size of its values and the Gram sums do not cancel; a test bounds the difference
+    to the per-mode path, which forms ``G(P)``.) Then the closed-loop step.
 
     The step runs in C (``_nlbatch.step``, built with the package) or, without the compiled
     module, in numpy (:meth:`_step_numpy`, the reference: a test holds the two equal). Both
     work on the same arrays: the state ``ws`` (``z``, per mode ``alpha energy residual
     iterations``, the last solution's inner products, the evaluated step matrices), the
-    constants ``con`` and the tables ``tT`` (step matrix) and ``tS`` (inner products).
+    constants ``con`` and the tables ``tT`` (step matrices) and ``tS`` (inner products), each
+    mode with its own sizes (no padding: the less the step reads, the less it fetches again
+    after the rest of a simulation has evicted it from the caches).
     """
 
     DEGREE = 12  # of |G(P)|^2 in s
@@ -217,51 +218,54 @@ class _TableBatch:
     def __init__(self, modes, compiled: bool = True):
         self.modes = modes
         k = self.k = len(modes)
-        self.NR, self.M = NR, M = max(md.nr for md in modes), max(md.m for md in modes)
-        self.Z = Z = NR + 2 * M
-        idx = [np.r_[np.arange(md.nr), NR + np.arange(md.m), NR + M + np.arange(md.m)] for md in modes]
-        W_big = np.zeros((k * Z, k * Z))
-        for i, md in enumerate(modes):
-            g = i * Z + idx[i]
-            W_big[np.ix_(g, g)] = md.W
-        self.W_big = W_big
-        self.offsets = np.arange(k) * Z
-        self.amax = np.array([md.alpha_max if md.active else 0.0 for md in modes])
-        self.uidx = np.concatenate([i * Z + NR + np.arange(md.m) for i, md in enumerate(modes)])
-        self.problems = problems = [md.d.problem for md in modes]
-        # per mode: 1 / node spacing, last interval, and the constants of RiccatiProblem.relative
+        self.nr = [md.nr for md in modes]
+        self.m = [md.m for md in modes]
+        self.rc = [n + m for n, m in zip(self.nr, self.m)]
+        sizes = [n + 2 * m for n, m in zip(self.nr, self.m)]
+        self.zoff = list(np.cumsum([0] + sizes[:-1]).astype(int))
+        zlen = int(sum(sizes))
+        self.uidx = np.concatenate([o + n + np.arange(m) for o, n, m in zip(self.zoff, self.nr, self.m)])
+        problems = [md.d.problem for md in modes]
+        amax = [md.alpha_max if md.active else 0.0 for md in modes]
         inv = [1.0 / md.solver.dalpha if md.solver.alpha_max > 0 else 0.0 for md in modes]
-        last = [len(md.solver.alphas) - 2 for md in modes]
-        norms = [(p._nR, p._nA, math.sqrt(p.n), p._nS) for p in problems]
-        self._grid = list(zip(inv, last))
-        self._norms = norms
-        self.Kmax = max(last) + 1
-        self.con = np.concatenate([[k, Z, self.Kmax, self.uidx.size, 0, 0, 0, 0], self.uidx, W_big.ravel(),
-                                   self.amax, inv, last, np.ravel(norms)]).astype(float)
-        # the state: z, z_next, diagnostics (4 per mode), stats (3), has_stats, fresh, T (Z^2 per mode)
-        o = {}
-        pos = 0
-        for name, size in (("z", k * Z), ("zn", k * Z), ("diag", 4 * k), ("stats", 3 * k), ("has", k),
-                           ("fresh", 1), ("T", k * Z * Z)):
+        self.K = [len(md.solver.alphas) - 1 for md in modes]
+        consts = [(a, i, K - 1, p._nR, p._nA, math.sqrt(p.n), p._nS) for a, i, K, p in zip(amax, inv, self.K, problems)]
+        self._consts = consts
+        # the state: z, diagnostics (4 per mode), stats (3), has_stats, fresh, scratch, T_i (rc_i^2 each)
+        rcmax = max(self.rc)
+        o = {"z": (0, zlen)}
+        pos = zlen
+        for name, size in (("diag", 4 * k), ("stats", 3 * k), ("has", k), ("fresh", 1), ("scratch", rcmax)):
             o[name] = (pos, pos + size)
             pos += size
+        self.toff = []
+        for rc in self.rc:
+            self.toff.append(pos)
+            pos += rc * rc
         self._layout = o
         self.ws = np.zeros(pos)
+        # the tables' offsets, then con
+        self.ttoff = list(np.cumsum([0] + [K * 4 * rc * rc for K, rc in zip(self.K, self.rc)][:-1]).astype(int))
+        self.tsoff = list(np.cumsum([0] + [K * (self.DEGREE + 1) * 3 for K in self.K][:-1]).astype(int))
+        head = 8 + 8 * k + self.uidx.size + 7 * k
+        self.woff = list(head + np.cumsum([0] + [Z * Z for Z in sizes[:-1]]).astype(int))
+        per_mode = [(zo, n, m, rc, wo, to, tt, ts) for zo, n, m, rc, wo, to, tt, ts in
+                    zip(self.zoff, self.nr, self.m, self.rc, self.woff, self.toff, self.ttoff, self.tsoff)]
+        self.con = np.concatenate([[k, self.uidx.size, 0, 0, 0, 0, 0, 0], np.ravel(per_mode), self.uidx,
+                                   np.ravel(consts), *[md.W.ravel() for md in modes]]).astype(float)
         self._views()
         self._c = _nlbatch.step if compiled and _nlbatch is not None else None
-        self._pw = np.ones(self.DEGREE + 1)
         self._h = None
         self.reset()
 
     def _views(self) -> None:
-        ws, o, k, Z = self.ws, self._layout, self.k, self.Z
-        view = {name: ws[a:b] for name, (a, b) in o.items()}
-        self.z = view["z"].reshape(k, Z)
-        self._diag = view["diag"]
-        self._stats = view["stats"].reshape(k, 3)
-        self._has = view["has"]
-        self._fresh_flag = view["fresh"]
-        self.T = view["T"].reshape(k, Z, Z)
+        ws, o = self.ws, self._layout
+        self.z = ws[o["z"][0]:o["z"][1]]
+        self._diag = ws[o["diag"][0]:o["diag"][1]]
+        self._stats = ws[o["stats"][0]:o["stats"][1]].reshape(self.k, 3)
+        self._has = ws[o["has"][0]:o["has"][1]]
+        self._fresh_flag = ws[o["fresh"][0]:o["fresh"][1]]
+        self.T = [ws[t:t + rc * rc].reshape(rc, rc) for t, rc in zip(self.toff, self.rc)]
 
     def reset(self) -> None:
         self.ws[:] = 0.0
@@ -298,30 +302,21 @@ class _TableBatch:
         return out
 
     def discretise(self, h: float) -> None:
-        NR, M, Z, D, k, Kmax = self.NR, self.M, self.Z, self.DEGREE, self.k, self.Kmax
-        tT = np.zeros((k, Kmax, 4, Z * Z))
-        tS = np.zeros((k, Kmax, D + 1, 3))
-        for i, md in enumerate(self.modes):
+        D = self.DEGREE
+        tT, tS = [], []
+        for md, K, rc in zip(self.modes, self.K, self.rc):
             md.discretise(h)
             f = md._fused                                   # (interval, power, P | G | T)
             n2 = md.solver.Ps.shape[1] ** 2
-            rc = md.nr + md.m
-            K = f.shape[0]
-            # the step matrix of the row z = (x_r, u_A, u_s): (x_r, u_A) -> (x_r', u_s'), u_A kept
-            src = np.r_[np.arange(md.nr), NR + np.arange(md.m)]
-            dst = np.r_[np.arange(md.nr), NR + M + np.arange(md.m)]
-            T = np.zeros((K, 4, Z, Z))
-            T[:, :, dst[:, None], src[None, :]] = f[:, :4, 2 * n2:].reshape(K, 4, rc, rc)
-            u = NR + np.arange(md.m)
-            T[:, 0, u, u] = 1.0
-            tT[i, :K] = T.reshape(K, 4, Z * Z)
-            tS[i, :K] = self._gram_polynomials(f[:, :4, :n2], f[:, :, n2:2 * n2], D)
-        self.tT, self.tS = tT, tS
+            assert f.shape[0] == K
+            tT.append(np.ascontiguousarray(f[:, :4, 2 * n2:]).reshape(-1))
+            tS.append(self._gram_polynomials(f[:, :4, :n2], f[:, :, n2:2 * n2], D).reshape(-1))
+        self.tT, self.tS = np.concatenate(tT), np.concatenate(tS)
         self._h = h
         self._fresh_flag[0] = 1.0
 
     def step(self, h: float, v6) -> np.ndarray:
-        """One step with the mode inputs ``v6``; returns ``z`` (rows per mode)."""
+        """One step with the mode inputs ``v6``; returns the flat ``z``."""
         if step_changed(h, self._h):
             self.discretise(h)
         if self._c is not None:
@@ -333,24 +328,24 @@ class _TableBatch:
     def _step_numpy(self, v6) -> None:
         """:meth:`step` in numpy (the reference of the compiled step and its fallback)."""
         z = self.z
-        zf = z.reshape(-1)
-        zf[self.uidx] = v6
-        # the four quadratic forms of eq. 5.7 at once: block-diagonal W, row sums by reduceat
-        a = np.add.reduceat(zf * self.W_big.dot(zf), self.offsets)
-        alphas = np.minimum(np.maximum(a, 0.0), self.amax).tolist()
-        diag, fresh, pw = self._diag, self._fresh_flag[0] != 0.0, self._pw
-        for i in range(self.k):
-            ai, prev = alphas[i], float(diag[4 * i])
+        z[self.uidx] = v6
+        diag, fresh, D = self._diag, self._fresh_flag[0] != 0.0, self.DEGREE
+        for i, md in enumerate(self.modes):
+            zo, nr, m, rc = self.zoff[i], self.nr[i], self.m[i], self.rc[i]
+            zi = z[zo:zo + nr + 2 * m]
+            amax, inv, last, nR, nA, rn, nS = self._consts[i]
+            ai = min(max(float(zi @ (md.W @ zi)), 0.0), amax)
+            prev = float(diag[4 * i])
             if ai != prev or fresh:
-                inv, last = self._grid[i]
                 kk = min(int(ai * inv), last)
                 s = ai * inv - kk
-                pw[1:] = s ** np.arange(1, self.DEGREE + 1)
-                np.dot(pw[:4], self.tT[i, kk], out=self.T[i].reshape(-1))
-                gg, gp, pp = np.dot(pw, self.tS[i, kk]).tolist()
+                pw = s ** np.arange(D + 1)
+                t0 = self.ttoff[i] + kk * 4 * rc * rc
+                self.T[i][:] = np.dot(pw[:4], self.tT[t0:t0 + 4 * rc * rc].reshape(4, -1)).reshape(rc, rc)
+                s0 = self.tsoff[i] + kk * (D + 1) * 3
+                gg, gp, pp = np.dot(pw, self.tS[s0:s0 + (D + 1) * 3].reshape(D + 1, 3)).tolist()
                 gg = max(gg, 0.0)
                 energy = (warm_start_energy(tuple(self._stats[i]), ai - prev) if self._has[i] else 0.0)
-                nR, nA, rn, nS = self._norms[i]
                 nP = math.sqrt(pp) if pp > 0.0 else 0.0
                 den = nR + 2.0 * (nA + ai * rn) * nP + nS * pp
                 diag[4 * i:4 * i + 3] = (ai, energy, math.sqrt(gg) / den if den > 0 else 0.0)
@@ -358,8 +353,10 @@ class _TableBatch:
                 self._has[i] = 1.0
             else:
                 diag[4 * i + 1] = 0.0
+            out = self.T[i] @ zi[:rc]
+            zi[:nr] = out[:nr]
+            zi[nr + m:] = out[nr:]
         self._fresh_flag[0] = 0.0
-        z[:] = np.matmul(self.T, z[:, :, None])[:, :, 0]
 
     def __getstate__(self):
         # copies and pickles keep the buffer ws, not its views (a copied view would stop aliasing),
@@ -439,9 +436,11 @@ class NonlinearWashout(CueingAlgorithm):
         lon, lat, yaw, hv = self.modes
         b = self._batch
         if b is not None:
-            # rows of the batch: x_r = (perceptual, motion states) at 0, u_s at NR + M
-            o0, o1, o2, o3 = b.step(h, v).tolist()
-            u0 = u1 = u2 = u3 = b.NR + b.M
+            # per mode z_i = (x_r, u_A, u_s): x_r = (perceptual, motion states) at 0, u_s at nr + m
+            z = b.step(h, v).tolist()
+            z0, z1, z2, z3 = b.zoff
+            o0, o1, o2, o3 = z[z0:z1], z[z1:z2], z[z2:z3], z[z3:]
+            u0, u1, u2, u3 = b.rc
         else:
             # closed-loop outputs (x_r..., u_s...)
             o0 = lon.step(h, v[0:2]).tolist()
