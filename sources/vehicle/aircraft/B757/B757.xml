@@ -272,103 +272,74 @@
       </table>
     </function>
 
+    <!-- One function per axis: the coefficients of each axis summed inside one product with its
+         dynamic pressure and reference area (and span or chord), the same terms as separate
+         functions would give, but JSBSim reads q S once per axis instead of once per term
+         (10 % of its step; benchmarks/vehicle_step.py). -->
     <axis name="DRAG">
-      <function name="aero/coefficient/CD0">
-        <description> zero-lift drag (757 clean CD0 0.020, the 737's 0.021 scaled by wetted area / S) </description>
+      <function name="aero/coefficient/CD">
+        <description> drag: CD0(alpha) + CDi + CDmach + CDflap + CDgear + CDsb + CDbeta + CDde </description>
         <product>
           <property> aero/qbar-psf </property>
           <property> metrics/Sw-sqft </property>
-          <table>
-            <independentVar> aero/alpha-rad </independentVar>
-            <tableData>
-              -1.57 1.500
-              -0.26 0.040
-               0.00 0.020
-               0.26 0.040
-               1.57 1.500
-            </tableData>
-          </table>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDi">
-        <description> induced drag K CL^2, K = 0.043 (737) x AR_737 / AR_757 = 0.042 </description>
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <property> aero/cl-squared </property>
-          <property> aero/function/kCDge </property>
-          <value> 0.042 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDmach">
-        <description> wave drag, drag-divergence Mach 0.80 (757 cruise Mach) </description>
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <table>
-            <independentVar> velocities/mach </independentVar>
-            <tableData>
-              0.00 0.000
-              0.80 0.000
-              1.10 0.023
-              1.80 0.015
-            </tableData>
-          </table>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDflap">
-        <description> flap drag, 0.065 at 30 deg (larger flaps than the 737's 0.059) </description>
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <property> fcs/flap-pos-norm </property>
-          <value> 0.065 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDgear">
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <property> gear/gear-pos-norm </property>
-          <value> 0.015 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDsb">
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <property> fcs/speedbrake-pos-norm </property>
-          <value> 0.025 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDbeta">
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <table>
-            <independentVar> aero/beta-rad </independentVar>
-            <tableData>
-              -1.57 1.23
-              -0.26 0.05
-               0.00 0.00
-               0.26 0.05
-               1.57 1.23
-            </tableData>
-          </table>
-        </product>
-      </function>
-      <function name="aero/coefficient/CDde">
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <abs> <property> fcs/elevator-pos-rad </property> </abs>
-          <value> 0.059 </value>
+          <sum>
+            <!-- CD0: zero-lift drag (757 clean CD0 0.020, the 737's 0.021 scaled by wetted area / S) -->
+            <table>
+              <independentVar> aero/alpha-rad </independentVar>
+              <tableData>
+                -1.57 1.500
+                -0.26 0.040
+                 0.00 0.020
+                 0.26 0.040
+                 1.57 1.500
+              </tableData>
+            </table>
+            <!-- CDi: induced drag K CL^2, K = 0.043 (737) x AR_737 / AR_757 = 0.042, with ground effect -->
+            <product>
+              <property> aero/cl-squared </property>
+              <property> aero/function/kCDge </property>
+              <value> 0.042 </value>
+            </product>
+            <!-- CDmach: wave drag, drag-divergence Mach 0.80 (757 cruise Mach) -->
+            <table>
+              <independentVar> velocities/mach </independentVar>
+              <tableData>
+                0.00 0.000
+                0.80 0.000
+                1.10 0.023
+                1.80 0.015
+              </tableData>
+            </table>
+            <!-- CDflap: flap drag, 0.065 at 30 deg (larger flaps than the 737's 0.059) -->
+            <product> <property> fcs/flap-pos-norm </property> <value> 0.065 </value> </product>
+            <!-- CDgear -->
+            <product> <property> gear/gear-pos-norm </property> <value> 0.015 </value> </product>
+            <!-- CDsb: speedbrake -->
+            <product> <property> fcs/speedbrake-pos-norm </property> <value> 0.025 </value> </product>
+            <!-- CDbeta: sideslip -->
+            <table>
+              <independentVar> aero/beta-rad </independentVar>
+              <tableData>
+                -1.57 1.23
+                -0.26 0.05
+                 0.00 0.00
+                 0.26 0.05
+                 1.57 1.23
+              </tableData>
+            </table>
+            <!-- CDde: elevator deflection -->
+            <product>
+              <abs> <property> fcs/elevator-pos-rad </property> </abs>
+              <value> 0.059 </value>
+            </product>
+          </sum>
         </product>
       </function>
     </axis>
 
     <axis name="SIDE">
-      <function name="aero/coefficient/CYb">
+      <function name="aero/coefficient/CY">
+        <description> side force: CYb beta </description>
         <product>
           <property> aero/qbar-psf </property>
           <property> metrics/Sw-sqft </property>
@@ -379,151 +350,114 @@
     </axis>
 
     <axis name="LIFT">
-      <function name="aero/coefficient/CLalpha">
-        <description> lift curve: slope 4.6 /rad (737: 4.35), CLmax clean 1.40 at 14.9 deg (737: 1.20 at 13.2 deg) </description>
+      <function name="aero/coefficient/CL">
+        <description> lift: (CL(alpha) + dCLflap) kCLge kCLsb + CLde </description>
         <product>
           <property> aero/qbar-psf </property>
           <property> metrics/Sw-sqft </property>
-          <property> aero/function/kCLge </property>
-          <property> aero/function/kCLsb </property>
-          <table>
-            <independentVar> aero/alpha-rad </independentVar>
-            <tableData>
-              -0.20 -0.72
-               0.00  0.20
-               0.26  1.40
-               0.46  0.30
-            </tableData>
-          </table>
-        </product>
-      </function>
-      <function name="aero/coefficient/dCLflap">
-        <description> flap lift 1.0 at 30 deg (737: 0.9), for 1.3 Vs(flaps 30) = 135-144 kt at 80-90 t </description>
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <property> fcs/flap-pos-norm </property>
-          <property> aero/function/kCLge </property>
-          <property> aero/function/kCLsb </property>
-          <value> 1.0 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/CLde">
-        <product>
-          <property> aero/qbar-psf </property>
-          <property> metrics/Sw-sqft </property>
-          <property> fcs/elevator-pos-rad </property>
-          <value> 0.2 </value>
+          <sum>
+            <product>
+              <property> aero/function/kCLge </property>
+              <property> aero/function/kCLsb </property>
+              <sum>
+                <!-- CLalpha: lift curve, slope 4.6 /rad (737: 4.35), CLmax clean 1.40 at 14.9 deg
+                     (737: 1.20 at 13.2 deg) -->
+                <table>
+                  <independentVar> aero/alpha-rad </independentVar>
+                  <tableData>
+                    -0.20 -0.72
+                     0.00  0.20
+                     0.26  1.40
+                     0.46  0.30
+                  </tableData>
+                </table>
+                <!-- dCLflap: flap lift 1.0 at 30 deg (737: 0.9), for 1.3 Vs(flaps 30) = 135-144 kt
+                     at 80-90 t -->
+                <product> <property> fcs/flap-pos-norm </property> <value> 1.0 </value> </product>
+              </sum>
+            </product>
+            <!-- CLde: elevator -->
+            <product> <property> fcs/elevator-pos-rad </property> <value> 0.2 </value> </product>
+          </sum>
         </product>
       </function>
     </axis>
 
     <axis name="ROLL">
-      <function name="aero/coefficient/Clb">
+      <function name="aero/coefficient/Cl">
+        <description> rolling moment: Clb beta + (Clp p + Clr r) b/2V + Clda(M) da + Cldr dr </description>
         <product>
           <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> aero/beta-rad </property>
-          <value> -0.09 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Clp">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> aero/bi2vel </property>
-          <property> velocities/p-aero-rad_sec </property>
-          <value> -0.4 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Clr">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> aero/bi2vel </property>
-          <property> velocities/r-aero-rad_sec </property>
-          <value> 0.09 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Clda">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> fcs/left-aileron-pos-rad </property>
-          <table>
-            <independentVar> velocities/mach </independentVar>
-            <tableData>
-              0.0 0.100
-              2.0 0.033
-            </tableData>
-          </table>
-        </product>
-      </function>
-      <function name="aero/coefficient/Cldr">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> fcs/rudder-pos-rad </property>
-          <value> 0.01 </value>
+          <property> metrics/bw-ft </property>
+          <sum>
+            <product> <property> aero/beta-rad </property> <value> -0.09 </value> </product>
+            <product>
+              <property> aero/bi2vel </property>
+              <sum>
+                <product> <property> velocities/p-aero-rad_sec </property> <value> -0.4 </value> </product>
+                <product> <property> velocities/r-aero-rad_sec </property> <value> 0.09 </value> </product>
+              </sum>
+            </product>
+            <product>
+              <property> fcs/left-aileron-pos-rad </property>
+              <table>
+                <independentVar> velocities/mach </independentVar>
+                <tableData>
+                  0.0 0.100
+                  2.0 0.033
+                </tableData>
+              </table>
+            </product>
+            <product> <property> fcs/rudder-pos-rad </property> <value> 0.01 </value> </product>
+          </sum>
         </product>
       </function>
     </axis>
 
     <axis name="PITCH">
-      <function name="aero/coefficient/Cmalpha">
+      <function name="aero/coefficient/Cm">
+        <description> pitching moment: Cmalpha alpha + Cmde(M) de + (Cmq q + Cmadot alphadot) c/2V </description>
         <product>
           <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/cbarw-ft </property> <property> aero/alpha-rad </property>
-          <value> -0.6 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Cmde">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/cbarw-ft </property> <property> fcs/elevator-pos-rad </property>
-          <table>
-            <independentVar> velocities/mach </independentVar>
-            <tableData>
-              0.0 -1.20
-              2.0 -0.30
-            </tableData>
-          </table>
-        </product>
-      </function>
-      <function name="aero/coefficient/Cmq">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/cbarw-ft </property> <property> aero/ci2vel </property>
-          <property> velocities/q-aero-rad_sec </property>
-          <value> -27.0 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Cmadot">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/cbarw-ft </property> <property> aero/ci2vel </property>
-          <property> aero/alphadot-rad_sec </property>
-          <value> -16.0 </value>
+          <property> metrics/cbarw-ft </property>
+          <sum>
+            <product> <property> aero/alpha-rad </property> <value> -0.6 </value> </product>
+            <product>
+              <property> fcs/elevator-pos-rad </property>
+              <table>
+                <independentVar> velocities/mach </independentVar>
+                <tableData>
+                  0.0 -1.20
+                  2.0 -0.30
+                </tableData>
+              </table>
+            </product>
+            <product>
+              <property> aero/ci2vel </property>
+              <sum>
+                <product> <property> velocities/q-aero-rad_sec </property> <value> -27.0 </value> </product>
+                <product> <property> aero/alphadot-rad_sec </property> <value> -16.0 </value> </product>
+              </sum>
+            </product>
+          </sum>
         </product>
       </function>
     </axis>
 
     <axis name="YAW">
-      <function name="aero/coefficient/Cnb">
+      <function name="aero/coefficient/Cn">
+        <description> yawing moment: Cnb beta + Cnr r b/2V + Cndr dr </description>
         <product>
           <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> aero/beta-rad </property>
-          <value> 0.26 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Cnr">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> aero/bi2vel </property>
-          <property> velocities/r-aero-rad_sec </property>
-          <value> -0.35 </value>
-        </product>
-      </function>
-      <function name="aero/coefficient/Cndr">
-        <product>
-          <property> aero/qbar-psf </property> <property> metrics/Sw-sqft </property>
-          <property> metrics/bw-ft </property> <property> fcs/rudder-pos-rad </property>
-          <value> -0.20 </value>
+          <property> metrics/bw-ft </property>
+          <sum>
+            <product> <property> aero/beta-rad </property> <value> 0.26 </value> </product>
+            <product>
+              <property> aero/bi2vel </property> <property> velocities/r-aero-rad_sec </property>
+              <value> -0.35 </value>
+            </product>
+            <product> <property> fcs/rudder-pos-rad </property> <value> -0.20 </value> </product>
+          </sum>
         </product>
       </function>
     </axis>
