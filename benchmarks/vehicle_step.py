@@ -18,6 +18,11 @@ from a temporary script: pythonfmu's cost plus JSBSim's cost *inside* an FMI ste
 higher than the bare ``run()`` above (JSBSim's working set evicts the interpreter's caches
 between the FMI calls).
 
+A second figure per FMU steps it the way a cuesim run does: in the orchestrator's C stepping
+kernel, its inputs from a ``Maneuver`` FMU's sine (:func:`fmu_timing.per_step_kernel`; the
+Maneuver alone is timed beside it and subtracted). No Python host loop and no ctypes call per
+FMI function, but another FMU's working set between two steps, as in a system.
+
 Targets (issue 8): ``Aircraft`` <= 60 us per 25 ms step, ``Car`` <= 20 us. A MISS is reported,
 never an error exit.
 
@@ -34,10 +39,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from fmu_timing import per_step, run_fmu as _run_fmu  # benchmarks/ is on sys.path
+from fmu_timing import per_step, per_step_kernel, run_fmu as _run_fmu  # benchmarks/ is on sys.path
 
 TARGETS = {"Aircraft": (60.0, 0.025), "Car": (20.0, 0.01)}
 FLOOR = "Gain"  # one input, one output: the cost of any pythonfmu FMU step on this machine now
+#: the kernel figure's inputs: (factor, offset) of the Maneuver's unit sine per Real input, None for 0
+KERNEL_FEEDS = {"Aircraft": [(0.005, 0.0), (0.005, 0.0), None, None, None, None, None],
+                "Car": [(0.2, 0.3), (0.1, 0.1), (0.3, 0.0)], FLOOR: [(1.0, 0.0)]}
 
 
 def _inputs(name: str, k: int, h: float) -> list[float]:
@@ -133,7 +141,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from cuesim.fmus import builder
 
-    paths = {r.name: r.path for r in builder.build([*TARGETS, FLOOR])}
+    paths = {r.name: r.path for r in builder.build([*TARGETS, FLOOR, "Maneuver"])}
     print(f"# python {platform.python_version()} on {platform.machine()} ({platform.processor() or 'cpu'}), "
           f"{args.steps} steps, best of {args.repeat}")
     print(f"{'FMU':10s} {'step [s]':>9s} {'FMI us/step':>12s} {'model us/step':>14s} {'target':>8s}  result")
@@ -148,6 +156,10 @@ def main(argv=None) -> int:
             direct = per_step(lambda n: run_model(name, n, h, model), args.steps, args.repeat)
             verdict = "PASS" if fmi <= target else "MISS"
             print(f"{name:10s} {h:9.3f} {fmi:12.1f} {direct:14.1f} {target:8.0f}  {verdict}")
+            kernel = per_step_kernel(name, paths[name], paths["Maneuver"], args.steps, h, KERNEL_FEEDS[name],
+                                     args.repeat, Path(tmp) / f"kernel_{name}")
+            print(f"{'':10s} in cuesim's C stepping kernel, fed by a Maneuver FMU (its own time removed): "
+                  f"{kernel:.1f} us per step")
             if name == "Aircraft":
                 bare = per_step(lambda n: run_jsbsim(n, model), args.steps, args.repeat)
                 print(f"{'':10s} JSBSim FGFDMExec.run() alone: {bare:.1f} us per 1/120 s step "
