@@ -58,7 +58,7 @@ import control
 import numpy as np
 from scipy import linalg
 
-from cuesim.models.perception import canal_observer_ss, vestibular_optimal_ss
+from cuesim.models.perception import canal_observer_ss, VESTIBULAR_TILT_FROM_END, vestibular_optimal_ss
 
 from .classical import _blkdiag, _ctrb_canonical
 from .errors import ParameterError
@@ -233,8 +233,9 @@ def _vestibular(mode: str, p: OptimalParams):
         A, B = np.array(ss.A), np.array(ss.B)
         # x_6 = int u_1 (eq. 2.14) made leaky, keeping f = u_2 + (g/(s + leak) - R_s s) u_1 exact:
         # g (s + A_o)/(s + leak) = g [1 + (A_o - leak)/(s + leak)]; see OptimalParams.tilt_leak
-        A[5, 5] = -p.tilt_leak
-        B[5, 0] *= (p.A_o - p.tilt_leak) / p.A_o
+        k = A.shape[0] - VESTIBULAR_TILT_FROM_END  # x_6 of eq. 2.14 (state 5 with the 3-state canal)
+        A[k, k] = -p.tilt_leak
+        B[k, 0] *= (p.A_o - p.tilt_leak) / p.A_o
         return A, B, np.array(ss.C), np.array(ss.D)
     elif mode == "yaw":
         ss = canal_observer_ss(p.canal)

@@ -19,7 +19,7 @@ from .fractional import (IRREGULAR, REGULAR, FGParams, fg_block, fg_oustaloup_tf
                          gl_response, ml_function)
 from .otoliths import (G, OTOLITH_MODELS, OtolithParams, meiry_tf, otolith_afferent_tf, otolith_block,
                        otolith_optimal_ss, otolith_optimal_tf, otolith_params, otolith_perceived_tf,
-                       vestibular_optimal_ss)
+                       vestibular_optimal_ss, VESTIBULAR_TILT_FROM_END)
 from .perception import AXES, INPUT_NAMES, OUTPUT_NAMES, Perception, PerceptionParams
 from .thresholds import DEFAULT_THRESHOLDS, Thresholds
 from .visual import InteractionParams, VisualVestibular, cosine_bell, rotation_model, translation_model
@@ -32,6 +32,7 @@ __all__ = [
     "ml_function",
     "G", "OTOLITH_MODELS", "OtolithParams", "meiry_tf", "otolith_afferent_tf", "otolith_block",
     "otolith_optimal_ss", "otolith_optimal_tf", "otolith_params", "otolith_perceived_tf", "vestibular_optimal_ss",
+    "VESTIBULAR_TILT_FROM_END",
     "AXES", "INPUT_NAMES", "OUTPUT_NAMES", "Perception", "PerceptionParams",
     "DEFAULT_THRESHOLDS", "Thresholds",
     "InteractionParams", "VisualVestibular", "cosine_bell", "rotation_model", "translation_model",

@@ -51,6 +51,7 @@ __all__ = [
     "otolith_optimal_tf",
     "otolith_optimal_ss",
     "vestibular_optimal_ss",
+    "VESTIBULAR_TILT_FROM_END",
     "otolith_block",
 ]
 
@@ -196,8 +197,11 @@ def vestibular_optimal_ss(canal="proposed", G_o: float | None = None, A_o: float
                           B_1: float = 62.5, R_s: float = 0.0, g: float = G) -> StateSpace:
     """Eq. 2.15: the canal form (2.7) and the otolith form (2.14) as one vestibular model.
 
-    States ``x_1..x_8`` (canal ``x_1..x_3``, otolith ``x_4..x_8``), input ``u = (u_1, u_2) =
-    (ω, a)`` (eq. 2.4: pitch rate and surge acceleration), outputs ``y = (ω̂, f̂)``.
+    States ``x_1..x_8`` (canal ``x_1..x_3``, otolith ``x_4..x_8``) for the proposed canal, input
+    ``u = (u_1, u_2) = (ω, a)`` (eq. 2.4: pitch rate and surge acceleration), outputs
+    ``y = (ω̂, f̂)``. A canal model of another order (``torsion_pendulum``, ``reduced``) has its
+    own number ``n_c`` of states first; the otolith's five follow, so its tilt integrator
+    (``x_6`` of eq. 2.14) is always state index ``n - 3`` (:data:`VESTIBULAR_TILT_FROM_END`).
     ``G_o`` defaults to unit static gain, ``B_o B_1 / A_o``.
     """
     from .canals import canal_observer_ss
@@ -205,14 +209,20 @@ def vestibular_optimal_ss(canal="proposed", G_o: float | None = None, A_o: float
     c = canal_observer_ss(canal)
     G_o = B_o * B_1 / A_o if G_o is None else G_o
     o = otolith_optimal_ss(G_o, A_o, B_o, B_1, R_s=R_s, g=g)
-    A = np.zeros((8, 8))
-    A[:3, :3], A[3:, 3:] = c.A, o.A
-    B = np.zeros((8, 2))
-    B[:3, 0], B[3:] = c.B[:, 0], o.B
-    C = np.zeros((2, 8))
-    C[0, :3], C[1, 3:] = c.C[0], o.C[0]
-    D = np.array([[c.D[0, 0], 0.0], o.D[0]])
+    nc, no = c.A.shape[0], o.A.shape[0]
+    A = np.zeros((nc + no, nc + no))
+    A[:nc, :nc], A[nc:, nc:] = c.A, o.A
+    B = np.zeros((nc + no, 2))
+    B[:nc, 0], B[nc:] = np.asarray(c.B)[:, 0], o.B
+    C = np.zeros((2, nc + no))
+    C[0, :nc], C[1, nc:] = np.asarray(c.C)[0], o.C[0]
+    D = np.array([[np.asarray(c.D)[0, 0], 0.0], o.D[0]])
     return StateSpace(A, B, C, D)
+
+
+#: the otolith tilt integrator (``x_6`` of eq. 2.14) of :func:`vestibular_optimal_ss` is state
+#: ``n - VESTIBULAR_TILT_FROM_END`` whatever the canal model's order
+VESTIBULAR_TILT_FROM_END = 3
 
 
 def otolith_block(model: str | OtolithParams = "proposed", init: str = "steady") -> LTIBlock:

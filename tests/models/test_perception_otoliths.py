@@ -124,3 +124,35 @@ def test_combined_vestibular_model_of_eq_2_15():
     Go = 125.0 * (1j * w + 0.1) / ((1j * w + 0.2) * (1j * w + 62.5))
     np.testing.assert_allclose(H[:, 1, 1], Go, rtol=1e-9)
     np.testing.assert_allclose(H[:, 1, 0], Go * (G / (1j * w) - 0.5 * 1j * w), rtol=1e-9)
+
+
+@pytest.mark.parametrize("canal", ["torsion_pendulum", "reduced"])
+def test_combined_vestibular_model_with_a_canal_of_another_order(canal):
+    # eq. 2.15 with the canal's own order (was fixed at three states); the otolith's tilt
+    # integrator x_6 stays VESTIBULAR_TILT_FROM_END states from the end
+    from cuesim.models.perception import VESTIBULAR_TILT_FROM_END, canal_perceived_tf, vestibular_optimal_ss
+
+    ss = vestibular_optimal_ss(canal, R_s=0.5)
+    n = ss.A.shape[0]
+    nc = n - 5
+    assert nc != 3 and ss.B.shape == (n, 2)
+    w = 2 * np.pi * np.logspace(-2, 1.5, 15)
+    H = np.array([ss.C @ np.linalg.solve(1j * wi * np.eye(n) - ss.A, ss.B) + ss.D for wi in w])
+    np.testing.assert_allclose(H[:, 0, 0], freq(canal_perceived_tf(canal), w), rtol=1e-9)
+    Go = 125.0 * (1j * w + 0.1) / ((1j * w + 0.2) * (1j * w + 62.5))
+    np.testing.assert_allclose(H[:, 1, 1], Go, rtol=1e-9)
+    np.testing.assert_allclose(H[:, 1, 0], Go * (G / (1j * w) - 0.5 * 1j * w), rtol=1e-9)
+    k = n - VESTIBULAR_TILT_FROM_END
+    assert np.count_nonzero(ss.A[k, :]) == 0   # the pure integrator of u_1: x_6 dot = b u_1
+    assert ss.B[k, 0] != 0.0
+
+
+@pytest.mark.parametrize("canal", ["torsion_pendulum", "reduced"])
+def test_optimal_and_nonlinear_washout_accept_every_canal_model(canal):
+    from cuesim.models.cueing import NonlinearParams, NonlinearWashout, OptimalParams, OptimalWashout
+
+    u = [0.5, 0.0, -G, 0.0, 0.0, 0.05, 0, 0, 0, 0, 0, 0]
+    for model in (OptimalWashout(OptimalParams(canal=canal)), NonlinearWashout(NonlinearParams(canal=canal))):
+        y = [model.step(k * 0.01, 0.01, u) for k in range(200)][-1]
+        assert np.all(np.isfinite(y))
+        assert y[0] != 0.0   # a surge command
