@@ -9,6 +9,8 @@ model, as in the seed. For each input two figures: the responses (the seed's "A/
 linear and nonlinear command, specific force or angular velocity at the head, displacement or
 tilt), and ``alpha`` with the energy ``E`` (figs. 5.5, 5.7, 5.10, 5.12, 5.15). A last figure
 runs the yaw doublet with every Riccati solver and plots the relative residual each achieves.
+Each case also prints its section 5.3 behaviours as ratios nonlinear / linear (what
+``tests/models/test_cueing_nonlinear.py`` asserts).
 
 Run: ``python examples/nonlinear_comparison.py [--out results/nonlinear]``.
 """
@@ -64,6 +66,29 @@ CASES = {
 }
 
 
+def summary(name: str, t, y, y0) -> str:
+    """The section 5.3 behaviours of one case as ratios nonlinear / linear (the tests assert them)."""
+    c = lambda col, yy: yy[:, IX[col]]                                  # noqa: E731
+    if name == "yaw":
+        w, w0 = c("psi_cmd_dot", y), c("psi_cmd_dot", y0)
+        return (f"yaw: onset {w.max() / w0.max():.3f}, negative cue {w.min() / w0.min():.3f}, "
+                f"displacement overshoot {c('psi_cmd', y).min() / c('psi_cmd', y0).min():.3f}")
+    if name == "heave":
+        up, up0 = -(c("f_z_sim", y) + G), -(c("f_z_sim", y0) + G)        # upward cue
+        after, pulse = (t > 6.0) & (t < 12.0), (t > 1.0) & (t < 6.0)
+        ks = [(tk, int(round(tk / H))) for tk in (1.5, 2, 3, 4, 5)]
+        cues = ", ".join(f"t={tk:g}: {up[k]:+.3f}/{up0[k]:+.3f}" for tk, k in ks)
+        z, z0 = np.abs(c("z_cmd", y)[pulse]).max(), np.abs(c("z_cmd", y0)[pulse]).max()
+        return (f"heave: cue nonlinear/linear {cues}; end-of-pulse negative cue "
+                f"{up[after].min() / up0[after].min():.3f}, peak onset displacement {z / z0:.3f}")
+    fx, fx0 = c("f_x_sim", y), c("f_x_sim", y0)
+    return (f"surge: max |f_x - f_x0| / max |f_x0| {np.abs(fx - fx0).max() / np.abs(fx0).max():.4f}, "
+            f"peak tilt {c('theta_cmd', y).max() / c('theta_cmd', y0).max():.3f}, "
+            f"peak tilt rate {c('theta_cmd_dot', y).max() / c('theta_cmd_dot', y0).max():.3f}, "
+            f"peak displacement {c('x_cmd', y).max() / c('x_cmd', y0).max():.3f}, "
+            f"peak alpha {c('alpha_longitudinal', y).max():.4f}")
+
+
 def run(params: NonlinearParams, make_input, duration: float):
     model = NonlinearWashout(params)
     f = make_input()
@@ -88,6 +113,7 @@ def main(argv=None) -> int:
     for name, (make_input, duration, mode, ucol, panels) in CASES.items():
         t, u, y = run(p, make_input, duration)
         _, _, y0 = run(linear(p), make_input, duration)
+        print(summary(name, t, y, y0))
         fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.6 * len(panels)), sharex=True)
         for ax, (col, label, offset) in zip(axes, panels):
             if col in ("psi_cmd_dot", "f_z_sim", "f_x_sim"):

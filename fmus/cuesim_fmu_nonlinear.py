@@ -85,10 +85,10 @@ def _weight_ports():
             for i, v in enumerate(getattr(w, name)):
                 yield parameter(f"{_PREFIX[mode]}_{name}_{i}", float(v), f"{mode}: {_ROLE[name]} {i}",
                                 unit="rad/s" if name == "noise" else "1")
-        # declared range: above the canal's adaptation pole 1/tau_a = 0.0125 rad/s (the slowest, nearly
-        # uncontrollable mode of the canal modes) the gains grow by orders of magnitude; heave's P(alpha)
-        # stays moderate to about 0.2
-        top = 0.2 if mode == "heave" else 0.0125
+        # declared range: the default weights keep P(alpha) within ALPHA_GROWTH of P(0) up to 0.4 in
+        # every mode (the canal's adaptation mode is split off the design, nonlinear_design); other
+        # weights may allow less: the model then names <mode>.alpha_max
+        top = 0.4
         yield parameter(f"{_PREFIX[mode]}_alpha_max", w.alpha_max, f"{mode}: upper limit of alpha (eq. 5.7)",
                         unit="Hz", min=0.0, max=top)
 

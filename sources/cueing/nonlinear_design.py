@@ -28,6 +28,21 @@ Formulation, per mode (:func:`design_nonlinear_mode`, cached on the frozen param
 * the error, motion and noise states combine as in eq. 2.19 and the cost as in eq. 2.20; the
   standard form (5.1) removes the cross term: ``A' = A - B R_2^-1 R_12'``,
   ``R_1' = R_1 - R_12 R_2^-1 R_12'``, ``S = B R_2^-1 B'``;
+* the canal's adaptation mode (``s = -1/tau_a``, eq. 3.5; yaw, longitudinal, lateral) is split off
+  the design (:func:`_adaptation_split`): the canal times the optokinetic complement has a
+  triple zero at ``s = 0`` next to that pole, so its residue (``~ (1/tau_a)^3``) leaves the mode
+  numerically uncontrollable (PBH ``sigma_min [A - lambda I, B]``: 2.6e-6 yaw, 3.6e-7
+  longitudinal): no feedback moves it, it is the closed-loop eigenvalue ``-0.0125``
+  the seed reports for yaw. Shifting it with the rest (eq. 5.3) makes it unstable for
+  ``alpha > 1/tau_a``, and the shifted Riccati solution grows by orders of magnitude
+  (``|P(0.05)| ~ 1e9`` in yaw, ``~ 1e12`` or no finite solution in surge), which capped ``alpha`` at
+  ``0.0125`` in these modes. The Riccati equation (5.5) is therefore solved on the
+  ``A``-invariant complement of the mode (coordinates ``x_c = T x``, :attr:`NonlinearDesign.T`),
+  the mode stays in the filter (orders 5 and 11 as in the seed) without feedback: at
+  ``alpha = 0`` the gain is the full linear optimal one to ``1e-6`` relative, and for
+  ``alpha > 0`` every closed-loop eigenvalue but ``-1/tau_a`` lies left of ``-alpha`` (5.6), with
+  ``P(alpha)`` of the size of ``P(0)`` up to the seed's ``0.12``. An ``alpha_max`` at which
+  ``|P(alpha_max)| > ALPHA_GROWTH |P(0)|`` is rejected (the next barely controllable mode);
 * the exponentially weighted cost (5.2) becomes the shifted problem (5.3): ``A' + alpha I``;
   ``K(alpha) = R_2^-1 (B' P(alpha) + R_12')`` (5.4) with ``P(alpha)`` of eq. 5.5, solved on
   line by a :mod:`~cuesim.models.cueing.riccati` solver warm-started from the last step
@@ -37,7 +52,20 @@ Formulation, per mode (:func:`design_nonlinear_mode`, cached on the frozen param
   platform motion states, so large perceptual errors and platform motions raise the degree of
   stability (the seed: "as the system states increase in magnitude ... alpha increases").
   The seed prints neither ``Q_1`` nor ``Q_2`` (OCR); ``e`` and ``x_d`` are the quantities its
-  text names. ``alpha_max = 0.12`` in heave as in the seed.
+  text names. ``alpha_max = 0.12`` in heave as in the seed (reached at onset), ``0.07`` in
+  longitudinal and lateral (not reached by the seed's surge input: ``alpha`` peaks near
+  ``0.063`` and returns to zero, fig. 5.15), ``0.01`` in yaw (reached; a larger limit is
+  admissible but lowers the onset as well, 0.86x at 0.12, where the seed's onsets stay about
+  equal).
+
+Section 5.3 with the default weights, against ``alpha = 0`` (the tests): yaw doublet, negative
+angular-velocity cue 0.985x, displacement overshoot 0.92x, onset 0.99x; heave pulse, negative
+cue at the end of the pulse 0.93x, peak onset displacement 0.65x; surge ramp to step, specific
+force within 2 % of its peak, peak tilt 1.02x, peak tilt rate 1.07x, peak displacement 0.91x.
+Not reproduced: the seed's "onset cue sustained" in heave. With the exact ``P(alpha)`` every
+closed-loop eigenvalue moves left of ``-alpha`` (5.6): the shift turns the motion states'
+integrators into unstable modes that the law must return faster, and the onset cue washes out
+sooner for every weighting tried (the seed's on-line networks lag ``P(alpha)``).
 """
 
 from __future__ import annotations
@@ -49,7 +77,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import linalg
 
-from cuesim.models.perception import canal_observer_ss, canal_perceived_tf, vestibular_optimal_ss
+from cuesim.models.perception import canal_observer_ss, canal_params, canal_perceived_tf, VESTIBULAR_TILT_FROM_END, vestibular_optimal_ss
 from cuesim.models.perception.visual import TAU_VA
 
 from .classical import _ctrb_canonical
@@ -60,6 +88,9 @@ from .riccati import SOLVERS, RiccatiProblem
 
 __all__ = ["NonlinearModeWeights", "NonlinearParams", "NonlinearDesign", "design_nonlinear_mode",
            "perceptual_error_model", "observer_form"]
+
+#: the largest admissible growth ``|P(alpha_max)| / |P(0)|`` of the shifted Riccati solution
+ALPHA_GROWTH = 1e4
 
 #: (sensation-error outputs, motion states, inputs) per mode
 _SIZES = {"longitudinal": (2, 4, 2), "lateral": (2, 4, 2), "yaw": (1, 1, 1), "heave": (1, 3, 1)}
@@ -101,10 +132,10 @@ class NonlinearParams:
     Default weights were tuned here for the seed's section 5.3 behaviour (it prints none).
     """
 
-    longitudinal: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, Q1=(0.0, 2.0), Q2=(0.0, 0.5, 0.5, 0.0),
-                                                               alpha_max=0.01)
-    lateral: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, Q1=(0.0, 2.0), Q2=(0.0, 0.5, 0.5, 0.0),
-                                                          alpha_max=0.01)
+    longitudinal: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, Q1=(0.0, 20.0), Q2=(0.0, 0.4, 0.4, 0.0),
+                                                               alpha_max=0.07)
+    lateral: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, Q1=(0.0, 20.0), Q2=(0.0, 0.4, 0.4, 0.0),
+                                                          alpha_max=0.07)
     yaw: NonlinearModeWeights = NonlinearModeWeights(Q=(1.0,), Rd=(0.5,), R=(0.3,), noise=(1.0,), Q1=(20.0,),
                                                      Q2=(5.0,), alpha_max=0.01)
     heave: NonlinearModeWeights = NonlinearModeWeights(Q=(1.0,), Rd=(0.05, 5.0, 1.0), R=(0.1,),
@@ -218,8 +249,9 @@ def perceptual_error_model(mode: str, p: NonlinearParams, reduce: bool = True):
         if p.visual:
             return _optokinetic_complement(A, B, C, D, tau)
         if mode in ("longitudinal", "lateral"):  # the leaky tilt integrator, as the reduced form
-            A[5, 5] = -p.tilt_leak
-            B[5, 0] *= (p.A_o - p.tilt_leak) / p.A_o
+            k = A.shape[0] - VESTIBULAR_TILT_FROM_END  # x_6 of eq. 2.14 (state 5 with the 3-state canal)
+            A[k, k] = -p.tilt_leak
+            B[k, 0] *= (p.A_o - p.tilt_leak) / p.A_o
         return A, B, C, D
     hp_num, hp_den = ([tau, 0.0], [tau, 1.0]) if p.visual else ([1.0], [1.0])
     G_o = p.B_o * p.B_1 / p.A_o                                   # eq. 2.8 at unit static gain
@@ -273,6 +305,9 @@ class NonlinearDesign:
     n_d: int
     m: int
     unreduced_order: int
+    T: np.ndarray | None = None
+    Bg: np.ndarray | None = None
+    R12g: np.ndarray | None = None
 
     @property
     def order(self) -> int:
@@ -280,8 +315,14 @@ class NonlinearDesign:
         return self.n_p + self.n_d
 
     def gain(self, P: np.ndarray) -> np.ndarray:
-        """Eq. 5.4: ``K = R_2^-1 (B' P + R_12')``."""
-        return np.linalg.solve(self.R2, self.B.T @ P + self.R12.T)
+        """Eq. 5.4: ``K = R_2^-1 (B' P + R_12')`` on the design coordinates ``x_g = T x`` (full width).
+
+        ``P`` solves eq. 5.5 of :attr:`problem`; without the adaptation split ``T`` is the
+        identity, with it the canal's adaptation mode gets no feedback (module docstring).
+        """
+        if self.T is None:
+            return np.linalg.solve(self.R2, self.B.T @ P + self.R12.T)
+        return np.linalg.solve(self.R2, self.Bg.T @ P + self.R12g.T) @ self.T
 
     def augmented(self, K: np.ndarray) -> np.ndarray:
         """The closed loop of ``(x_r, u_A)`` as one generator (``u_A`` constant over a step)."""
@@ -311,6 +352,32 @@ class NonlinearDesign:
         return np.vstack([E, O])
 
 
+def _adaptation_split(A: np.ndarray, mode: str, p: NonlinearParams):
+    """``(T, V_c)`` splitting off the canal's adaptation mode ``s = -1/tau_a``, or None (module docstring).
+
+    ``V_c`` (orthonormal) spans the ``A``-invariant complement ``ker(w')`` of the mode (``w`` its
+    left eigenvector) and ``T = V_c' (I - v w'/(w'v))`` gives the coordinates ``x_c = T x`` on
+    it (``T V_c = I``, ``T v = 0``). None for heave (no canal), without adaptation, or when
+    the eigenvalue is not simple (a noise break frequency equal to ``1/tau_a``).
+    """
+    if mode == "heave":
+        return None
+    tau_a = canal_params(p.canal).tau_a
+    if tau_a is None:
+        return None
+    lam = -1.0 / tau_a
+    ev, vl, vr = linalg.eig(A, left=True, right=True)
+    d = np.abs(ev - lam)
+    i = int(np.argmin(d))
+    if d[i] > 1e-6 or np.sum(d < 1e-3) != 1:
+        return None
+    v, u = vr[:, i], vl[:, i]
+    v, u = np.real(v / v[np.argmax(np.abs(v))]), np.real(u / u[np.argmax(np.abs(u))])
+    Vc = linalg.null_space(u[None, :])
+    T = Vc.T @ (np.eye(A.shape[0]) - np.outer(v, u) / (u @ v))
+    return T, Vc
+
+
 @lru_cache(maxsize=32)
 def design_nonlinear_mode(mode: str, params: NonlinearParams) -> NonlinearDesign:
     """The off-line part of ``mode`` (eqs. 2.16-2.21 on the reduced model, 5.1, ``P(0)`` of 5.5)."""
@@ -335,8 +402,14 @@ def design_nonlinear_mode(mode: str, params: NonlinearParams) -> NonlinearDesign
     D = np.vstack([Dp, np.zeros((n_d, m))])
     Gw = np.diag(np.concatenate([w.Q, w.Rd]))
     R1, R12, R2 = C.T @ Gw @ C, C.T @ Gw @ D, np.diag(w.R) + D.T @ Gw @ D
-    R2i_R12T = np.linalg.solve(R2, R12.T)
-    problem = RiccatiProblem(A - B @ R2i_R12T, B @ np.linalg.solve(R2, B.T), R1 - R12 @ R2i_R12T)   # eq. 5.1
+    T = _adaptation_split(A, mode, params)
+    if T is None:
+        Ag, Bg, R1g, R12g = A, B, R1, R12
+    else:  # the design on the complement of the canal's adaptation mode (module docstring)
+        T, Vc = T
+        Ag, Bg, R1g, R12g = T @ A @ Vc, T @ B, Vc.T @ R1 @ Vc, Vc.T @ R12
+    R2i_R12T = np.linalg.solve(R2, R12g.T)
+    problem = RiccatiProblem(Ag - Bg @ R2i_R12T, Bg @ np.linalg.solve(R2, Bg.T), R1g - R12g @ R2i_R12T)   # eq. 5.1
     names = f"{mode}.Q={w.Q}, {mode}.Rd={w.Rd}, {mode}.R={w.R}"
     try:
         P0 = problem.exact(0.0)
@@ -348,4 +421,17 @@ def design_nonlinear_mode(mode: str, params: NonlinearParams) -> NonlinearDesign
     if not np.all(np.isfinite(P0)) or np.max(eig.real) >= -1e-6:
         raise ParameterError(f"{mode}.Q", f"the Riccati solution does not stabilise the system for {names} "
                                           f"(largest closed-loop eigenvalue {np.max(eig.real):.3g})")
-    return NonlinearDesign(mode, A, B, H, C, D, Gw, R12, R2, problem, P0, n_p, n_d, m, unreduced + n_d)
+    if w.alpha_max > 0:
+        # P(alpha) must stay of the size of P(0) up to alpha_max: it grows by orders of magnitude
+        # where alpha passes a mode the platform can hardly control (module docstring)
+        try:
+            Pm = problem.exact(w.alpha_max)
+            growth = np.linalg.norm(Pm) / np.linalg.norm(P0)
+        except (np.linalg.LinAlgError, ValueError):
+            growth = math.inf
+        if not growth <= ALPHA_GROWTH:
+            raise ParameterError(f"{mode}.alpha_max", f"{w.alpha_max!r}: the shifted Riccati equation (5.5) has no "
+                                                      f"well-conditioned stabilising solution there "
+                                                      f"(|P(alpha_max)|/|P(0)| = {growth:.3g} > {ALPHA_GROWTH:g})")
+    return NonlinearDesign(mode, A, B, H, C, D, Gw, R12, R2, problem, P0, n_p, n_d, m, unreduced + n_d,
+                           T, None if T is None else Bg, None if T is None else R12g)

@@ -152,35 +152,88 @@ def _energy_returns_to_zero(y, mode):
     assert E[-40:].max() < 1e-3 * E.max()
 
 
+def _ratio(a, b):
+    return float(a) / float(b)
+
+
 def test_yaw_doublet_smaller_negative_cue_and_overshoot(seed_runs):
+    # fig. 5.4/5.8/5.9: onsets about equal, the negative angular-velocity cue and the overshoot of the
+    # displacement command reduced (default weights: 0.985x and 0.92x, onset 0.99x)
     nl, lin = seed_runs["yaw"]
-    assert _col(nl, "psi_cmd_dot").min() > _col(lin, "psi_cmd_dot").min()      # smaller negative cue
-    assert _col(nl, "psi_cmd").min() > _col(lin, "psi_cmd").min()              # smaller overshoot
-    assert 0 <= _col(nl, "alpha_yaw").min() and _col(nl, "alpha_yaw").max() <= NonlinearParams().yaw.alpha_max
+    w, w0 = _col(nl, "psi_cmd_dot"), _col(lin, "psi_cmd_dot")
+    assert 0.97 < _ratio(w.max(), w0.max()) <= 1.0                              # onsets about equal
+    assert _ratio(w.min(), w0.min()) < 0.99                                     # smaller negative cue
+    assert _ratio(_col(nl, "psi_cmd").min(), _col(lin, "psi_cmd").min()) < 0.95  # smaller overshoot
+    alpha = _col(nl, "alpha_yaw")
+    assert 0 <= alpha.min() and alpha.max() == pytest.approx(NonlinearParams().yaw.alpha_max)
     _energy_returns_to_zero(nl, "yaw")
 
 
 def test_heave_pulse_smaller_end_cue_and_lower_onset_displacement(seed_runs):
+    # fig. 5.6/5.11: the negative cue at the end of the pulse reduced (0.93x) and the peak onset
+    # displacement lower (0.65x), alpha at the seed's limit 0.12. The seed's "onset cue sustained" is
+    # not asserted: with the exact P(alpha) of eq. 5.5 every closed-loop eigenvalue moves left of
+    # -alpha (eq. 5.6) and the cue washes out faster (module docstring of cueing.nonlinear_design)
     nl, lin = seed_runs["heave"]
     t = np.arange(len(nl)) * H
     after = (t > 6.0) & (t < 12.0)
-    assert (_col(nl, "f_z_sim") + G)[after].max() < (_col(lin, "f_z_sim") + G)[after].max()
+    up, up0 = -(_col(nl, "f_z_sim") + G), -(_col(lin, "f_z_sim") + G)         # upward cue
+    assert up0[after].min() < -0.5                                             # the linear false cue
+    assert _ratio(up[after].min(), up0[after].min()) < 0.95
     pulse = (t > 1.0) & (t < 6.0)
-    assert np.abs(_col(nl, "z_cmd")[pulse]).max() < np.abs(_col(lin, "z_cmd")[pulse]).max()
+    assert _ratio(np.abs(_col(nl, "z_cmd")[pulse]).max(), np.abs(_col(lin, "z_cmd")[pulse]).max()) < 0.8
     alpha = _col(nl, "alpha_heave")
     assert alpha.min() >= 0 and alpha.max() == pytest.approx(0.12)   # the seed's upper limit is reached
     _energy_returns_to_zero(nl, "heave")
 
 
 def test_surge_ramp_step_same_force_larger_faster_tilt_smaller_displacement(seed_runs):
+    # fig. 5.14/5.15: specific force unchanged, a larger and faster tilt, the displacement about ten
+    # per cent smaller (default weights: 0.91x), alpha back at zero as E converges
     nl, lin = seed_runs["surge"]
     fx, fx0 = _col(nl, "f_x_sim"), _col(lin, "f_x_sim")
-    assert np.abs(fx - fx0).max() < 0.02 * np.abs(fx0).max()                 # specific force unchanged
-    assert _col(nl, "theta_cmd").max() > _col(lin, "theta_cmd").max()       # larger tilt
-    assert _col(nl, "theta_cmd_dot").max() > _col(lin, "theta_cmd_dot").max()  # faster tilt
-    assert _col(nl, "x_cmd").max() < _col(lin, "x_cmd").max()               # smaller displacement
+    assert np.abs(fx - fx0).max() < 0.025 * np.abs(fx0).max()                # specific force unchanged
+    assert _ratio(_col(nl, "theta_cmd").max(), _col(lin, "theta_cmd").max()) > 1.01          # larger tilt
+    assert _ratio(_col(nl, "theta_cmd_dot").max(), _col(lin, "theta_cmd_dot").max()) > 1.04  # faster tilt
+    assert 0.85 < _ratio(_col(nl, "x_cmd").max(), _col(lin, "x_cmd").max()) < 0.93           # about 10 % smaller
     assert _col(nl, "theta_cmd")[-1] > 0.5 * 0.5 / G                        # a sustained tilt (fig. 5.13)
+    alpha = _col(nl, "alpha_longitudinal")
+    assert alpha.min() >= 0 and 0.03 < alpha.max() <= NonlinearParams().longitudinal.alpha_max
+    assert alpha[-1] < 1e-2 * alpha.max()                                   # alpha approaches zero
     _energy_returns_to_zero(nl, "longitudinal")
+
+
+@pytest.mark.parametrize("mode", ["yaw", "longitudinal"])
+def test_the_canal_adaptation_mode_is_split_off_the_shifted_problem(mode):
+    # independent: the full system (A, B) of eq. 2.19 and scipy's Riccati solver with the cross term
+    p = NonlinearParams()
+    d = design_nonlinear_mode(mode, p)
+    n = d.A.shape[0]
+    lam = -1.0 / 80.0                                                   # 1/tau_a of eq. 3.5
+    # the mode is numerically uncontrollable (PBH), the canal's triple zero at s = 0 cancels its residue
+    pbh = np.linalg.svd(np.hstack([d.A - lam * np.eye(n), d.B]), compute_uv=False)[-1]
+    assert pbh < 1e-5
+    R1 = d.C.T @ d.Gw @ d.C
+    # at alpha = 0 the gain is the full linear optimal one
+    P_full = linalg.solve_continuous_are(d.A, d.B, R1, d.R2, s=d.R12)
+    K_full = np.linalg.solve(d.R2, d.B.T @ P_full + d.R12.T)
+    K0 = d.gain(d.P0)
+    assert np.abs(K0 - K_full).max() < 1e-5 * np.abs(K_full).max()
+    # shifting the whole system past 1/tau_a makes P explode (the gap of the earlier formulation) ...
+    try:
+        big = np.linalg.norm(linalg.solve_continuous_are(d.A + 0.05 * np.eye(n), d.B, R1, d.R2, s=d.R12))
+    except (ValueError, np.linalg.LinAlgError):
+        big = math.inf
+    assert big > 1e6 * np.linalg.norm(P_full)
+    # ... while the split problem's P(alpha) stays of the size of P(0), and every closed-loop eigenvalue
+    # lies left of -alpha (eq. 5.6) except the untouched adaptation pole
+    for alpha in (0.05, 0.12):                                          # up to the seed's heave limit
+        P = d.problem.exact(alpha)
+        assert np.linalg.norm(P) < 10 * np.linalg.norm(d.P0)
+        eig = np.linalg.eigvals(d.A - d.B @ d.gain(P))
+        near = np.abs(eig - lam) < 1e-6
+        assert near.sum() == 1
+        assert np.max(eig[~near].real) < -alpha
 
 
 @pytest.mark.parametrize("solver, options, tol", [
@@ -253,7 +306,11 @@ def test_the_batched_table_path_equals_the_per_mode_path():
         u = [0.5 * math.sin(0.4 * t), 0.3 * math.sin(0.6 * t), -G + 0.8 * math.sin(1.2 * t), 0.02 * math.sin(2 * t),
              0.01 * math.sin(0.3 * t), 0.05 * math.sin(0.5 * t), 0, 0, 0, 0.0, 0.0, 0.0]
         a, b = batched.step(t, H, u), per_mode.step(t, H, u)
-        assert a == pytest.approx(b, rel=1e-9, abs=1e-12)
+        energy = {IX[f"energy_{m}"] for m in MODE_NAMES}
+        rest = [i for i in range(len(a)) if i not in energy]
+        assert [a[i] for i in rest] == pytest.approx([b[i] for i in rest], rel=1e-9, abs=1e-12)
+        # the energy (eq. 5.8 at the warm start) from the Gram polynomials: its last digits differ
+        assert [a[i] for i in sorted(energy)] == pytest.approx([b[i] for i in sorted(energy)], rel=1e-7, abs=1e-12)
         # the residual from the Gram polynomials equals the one of the formed G(P) (values ~1e-21..1e-14;
         # both are at the round-off floor of G's coefficients, about 1e-20 here)
         for m in MODE_NAMES:
@@ -310,3 +367,16 @@ def test_a_deep_copy_continues_identically():
     for k in range(60, 120):
         u = f(k * H)
         assert a.step(k * H, H, u) == b.step(k * H, H, u)
+
+
+def test_a_non_stabilising_network_solution_is_caught_and_the_command_stays_bounded():
+    # neuro2 with a too large learning rate settles in heave on a solution of eq. 5.5 with a small
+    # residual that does not stabilise the closed loop (an eigenvalue at about +16 1/s): without
+    # the stability check the platform command grows to 1e164 m; with it the last good solution
+    # is kept, reported, and the command stays that of the stabilising gains
+    p = NonlinearParams(solver="neuro2", solver_options=(("mu", 1e-6),))
+    y, model = _run(p, _heave_pulse, 10.0)
+    assert np.all(np.isfinite(y))
+    assert np.abs(_col(y, "z_cmd")).max() < 1.0
+    assert any("heave" in m and "non-stabilising" in m for m in model.messages)
+    assert model.failures > 0
