@@ -190,6 +190,11 @@ class _Solver:
                 if not res <= limit:
                     good = False
                     self.last_error = f"relative residual {res:.3g} above the divergence limit {limit:.3g}"
+                elif np.max(np.linalg.eigvals(self.problem.closed_loop(P, alpha)).real) >= 0.0:
+                    # a small residual of a non-stabilising solution of eq. 5.5 (a network can
+                    # settle there): the closed loop would blow up (eq. 5.6 asks Re < -alpha)
+                    good = False
+                    self.last_error = f"non-stabilising solution of eq. 5.5 (relative residual {res:.3g})"
         if not good:
             self.failures += 1
             if not self.last_error:
