@@ -187,8 +187,12 @@ def format_table(metrics: dict) -> str:
         for name, m in pilot["controls"].items():
             lines.append(f"{name:<20} {m['rms']:>10.4g} {m['peak_frequency_hz']:>12.3f} {m['mean_frequency_hz']:>8.3f}")
     for name, m in pilot.get("loops", {}).items():
-        lines.append(f"loop {name}: crossover {m['crossover_frequency_rad_s']:.3g} rad/s, "
-                     f"phase margin {m['phase_margin_deg']:.1f} deg")
+        wc, pm = m['crossover_frequency_rad_s'], m['phase_margin_deg']
+        if wc is None or not math.isfinite(wc):
+            lines.append(f"loop {name}: no crossover found (the loop is not excited enough by this run)")
+        else:
+            margin = f"{pm:.1f} deg" if pm is not None and math.isfinite(pm) else "unknown"
+            lines.append(f"loop {name}: crossover {wc:.3g} rad/s, phase margin {margin}")
     return "\n".join(lines)
 
 

@@ -112,23 +112,26 @@ def open_loop_estimate(t: np.ndarray, controlled: np.ndarray, *, reference: np.n
     y = np.asarray(controlled, dtype=float)
     seg = min(nperseg or _nperseg(len(y)), len(y))
     kw = dict(fs=fs, window="hann", nperseg=seg, detrend="linear")
-    if reference is not None:
-        i = np.asarray(reference, dtype=float)
-        f, s_iy = signal.csd(i, y, **kw)   # scipy: S_xy = conj(X) Y, so S_iy/S_ie = Y/E
-        _, s_ii = signal.welch(i, **kw)
-        _, coh = signal.coherence(i, y, **kw)
-        s_ie = s_ii - s_iy
-        L = s_iy / np.where(s_ie == 0, np.nan, s_ie)
-        usable = (f > 0) & (s_ii >= MIN_RELATIVE_POWER * np.max(s_ii)) & (coh >= MIN_COHERENCE)
-    elif error is not None:
-        e = np.asarray(error, dtype=float)
-        f, s_ey = signal.csd(e, y, **kw)
-        _, s_ee = signal.welch(e, **kw)
-        _, coh = signal.coherence(e, y, **kw)
-        L = s_ey / np.where(s_ee == 0, np.nan, s_ee)
-        usable = (f > 0) & (s_ee >= MIN_RELATIVE_POWER * np.max(s_ee)) & (coh >= MIN_COHERENCE)
-    else:
-        raise UsageError("open-loop estimate: give the reference (forcing function) or the tracking error")
+    # a loop the manoeuvre does not excite (a roll loop in a pitch doublet) has zero spectra:
+    # 0/0 there is NaN, left out by `usable`, not a warning for the user
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if reference is not None:
+            i = np.asarray(reference, dtype=float)
+            f, s_iy = signal.csd(i, y, **kw)   # scipy: S_xy = conj(X) Y, so S_iy/S_ie = Y/E
+            _, s_ii = signal.welch(i, **kw)
+            _, coh = signal.coherence(i, y, **kw)
+            s_ie = s_ii - s_iy
+            L = s_iy / np.where(s_ie == 0, np.nan, s_ie)
+            usable = (f > 0) & (s_ii >= MIN_RELATIVE_POWER * np.max(s_ii)) & (coh >= MIN_COHERENCE)
+        elif error is not None:
+            e = np.asarray(error, dtype=float)
+            f, s_ey = signal.csd(e, y, **kw)
+            _, s_ee = signal.welch(e, **kw)
+            _, coh = signal.coherence(e, y, **kw)
+            L = s_ey / np.where(s_ee == 0, np.nan, s_ee)
+            usable = (f > 0) & (s_ee >= MIN_RELATIVE_POWER * np.max(s_ee)) & (coh >= MIN_COHERENCE)
+        else:
+            raise UsageError("open-loop estimate: give the reference (forcing function) or the tracking error")
     return 2 * np.pi * f, L, usable & np.isfinite(L)
 
 
