@@ -70,6 +70,38 @@ def run(design, alpha_max, name, alphas, repeat):
     return best, float(np.median(res)), float(res.max())
 
 
+def _compiled() -> bool:
+    from cuesim.models.cueing import nonlinear
+
+    return nonlinear._nlbatch is not None
+
+
+def batched(params, steps: int, repeat: int) -> tuple[float, float]:
+    """Per-step us of the four modes' batched table step (``NonlinearWashout``'s fast path) on
+    inputs that move every mode's alpha, and the worst relative residual it reports."""
+    from cuesim.models.cueing import NonlinearWashout
+
+    h = 0.025
+    v = [[0.4 * math.sin(0.5 * k * h), 0.8 * math.sin(0.3 * k * h), 0.05 * math.sin(0.7 * k * h),
+          0.6 * math.sin(0.4 * k * h), 0.1 * math.sin(0.6 * k * h), 1.0 * math.sin(0.45 * k * h)] for k in range(steps)]
+    model = NonlinearWashout(params)
+    b = model._batch
+    b.step(h, v[0])                       # the tables for this step (off-line part)
+    best, worst = math.inf, 0.0
+    for _ in range(repeat):
+        b.reset()
+        b.step(h, v[0])
+        t0 = time.perf_counter()
+        for vk in v:
+            b.step(h, vk)
+        best = min(best, (time.perf_counter() - t0) / steps * 1e6)
+    b.reset()
+    for vk in v:                          # untimed: the residual of every mode at every step
+        b.step(h, vk)
+        worst = max(worst, max(b.residual))
+    return best, worst
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2000)
@@ -102,6 +134,10 @@ def main(argv=None) -> int:
             verdicts.append(("table relative residual <= 1e-8", t_worst <= 1e-8))
         verdicts.append((f"table cheaper than every other solver, reference included ({mode})", cheaper and t_us < rows["exact"][0]))
         verdicts.append((f"table more accurate than newton, neuro1 and neuro2 ({mode})", accurate))
+    us4, worst4 = batched(params, args.steps, args.repeat)
+    print(f"all four modes, table solver as NonlinearWashout steps it (batched, compiled step"
+          f"{'' if _compiled() else ' NOT BUILT: numpy'}): {us4:.1f} us per step for all modes together "
+          f"(alpha, P(alpha), energy, residual and the closed-loop step), worst residual reported {worst4:.2e}")
     for text, ok in verdicts:
         print(f"{'PASS' if ok else 'MISS'}  {text}")
     print(f"# reproduce: {os.path.basename(sys.executable)} benchmarks/riccati.py --steps {args.steps} "
