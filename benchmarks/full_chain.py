@@ -24,7 +24,7 @@ core (``--cores``), as the target asks: the CSV recorder's writer thread shares 
 default chain at least 100x real time at 40 Hz; no slower than libcosim; at most 1.5x the direct
 loop (PASS/MISS, judged on the stepping figures; exit status 0 either way).
 
-Run: ``python benchmarks/full_chain.py [--duration 60] [--rates 40 120] [--cueing ClassicalWashout]``
+Run: ``python benchmarks/full_chain.py [--duration 60] [--rates 40 120] [--cueing ClassicalWashout] [--repeat 3]``
 """
 
 from __future__ import annotations
@@ -155,6 +155,7 @@ def main(argv=None) -> int:
     parser.add_argument("--rates", type=float, nargs="+", default=[40.0, 120.0], help="communication rates [Hz]")
     parser.add_argument("--cueing", nargs="+", default=list(CUEING), help="cueing FMUs to run")
     parser.add_argument("--cores", type=int, default=1, help="CPU cores to pin the process to (0: no pinning)")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs per tool, interleaved; the best counts")
     args = parser.parse_args(argv)
     if args.cores > 0 and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, sorted(os.sched_getaffinity(0))[: args.cores])
@@ -177,11 +178,15 @@ def main(argv=None) -> int:
                     continue
                 system = _system(Path(tmp) / f"{cueing}_{rate:g}", cueing, step, args.duration)
                 short = _system(Path(tmp) / f"{cueing}_{rate:g}_short", cueing, step, step)
-                walls = []
-                for run in (lambda sy, d: _cuesim(sy, d, step, LEAN), lambda sy, d: _libcosim(sy, d),
-                            lambda sy, d: _direct(sy, d, step), lambda sy, d: _cuesim(sy, d, step)):
-                    full = run(system, args.duration)
-                    walls.append((full, max(full - run(short, step), 1e-9)))
+                tools = (lambda sy, d: _cuesim(sy, d, step, LEAN), lambda sy, d: _libcosim(sy, d),
+                         lambda sy, d: _direct(sy, d, step), lambda sy, d: _cuesim(sy, d, step))
+                fulls, shorts = [[] for _ in tools], [[] for _ in tools]
+                for _ in range(max(args.repeat, 1)):     # interleaved: the machine's drift hits every tool
+                    for i, run in enumerate(tools):
+                        fulls[i].append(run(system, args.duration))
+                        shorts[i].append(run(short, step))
+                # best of the repeats, for the whole run and for the one-step run (its set-up)
+                walls = [(min(f), max(min(f) - min(sh), 1e-9)) for f, sh in zip(fulls, shorts)]
                 rows.append((cueing, rate, *walls))
     print(f"B757 chain, {args.duration:g} s simulated, pinned to {len(os.sched_getaffinity(0))} of "
           f"{os.cpu_count()} CPUs; real-time factor = simulated / wall; set-up included | stepping alone")
@@ -206,7 +211,8 @@ def main(argv=None) -> int:
         print(f"  target {cueing} at {rate:g} Hz no slower than libcosim: {'PASS' if cs <= lcs else 'MISS'} "
               f"({cs / lcs:.2f}; with set-up {c / lc:.2f})")
     print(f"reproduce: python benchmarks/full_chain.py --duration {args.duration:g} --rates "
-          f"{' '.join(f'{r:g}' for r in args.rates)} --cueing {' '.join(args.cueing)} --cores {args.cores}")
+          f"{' '.join(f'{r:g}' for r in args.rates)} --cueing {' '.join(args.cueing)} --cores {args.cores} "
+          f"--repeat {args.repeat}")
     return 0
 
 

@@ -49,6 +49,30 @@ def _schema(kind: str):
     return schema
 
 
+@functools.lru_cache(maxsize=None)
+def _fast_schema(kind: str):
+    """The same schema compiled by libxml2 (lxml), or None when it cannot be built.
+
+    It decides only that a document is valid, in about a millisecond where :func:`_schema`
+    takes tens (a sweep validates its system once per run); a document it rejects is validated
+    again by :func:`_schema`, whose messages name the element, the line and the reason.
+    """
+    folder = resources.files("fmpy") / "ssp" / "schema"
+    ssd, ssv = (Path(str(folder / f)).as_uri() for f in ("SystemStructureDescription.xsd",
+                                                           "SystemStructureParameterValues.xsd"))
+    if kind == "ssv":
+        imports = [(_SSV[1:-1], ssv)]
+    else:  # both namespaces: the SSD's lax xs:any slots then check inline ssv:ParameterSet too
+        imports = [(_SSD[1:-1], ssd), (_SSV[1:-1], ssv)]
+    text = ('<xs:schema xmlns:xs="http://www.w3.org/2001/XMLSchema">'
+            + "".join(f'<xs:import namespace="{ns}" schemaLocation="{loc}"/>' for ns, loc in imports)
+            + "</xs:schema>")
+    try:
+        return etree.XMLSchema(etree.fromstring(text.encode()))
+    except (etree.XMLSchemaParseError, etree.XMLSyntaxError, OSError):  # pragma: no cover - libxml2 built without
+        return None
+
+
 def _qname(tag: str) -> str:
     for ns, prefix in _PREFIXES.items():
         if tag.startswith(ns):
@@ -108,6 +132,9 @@ def _load(path: Path, display: str, kind: str):
         raise SspError(f"not an SSP 1.0 {'system structure description' if kind == 'ssd' else 'parameter set'}: "
                        f"root element is <{_qname(root.tag)}>, expected <{_qname(expected)}>",
                        file=display, line=root.sourceline)
+    fast = _fast_schema(kind)
+    if fast is not None and fast.validate(tree):
+        return root
     for err in _schema(kind).iter_errors(tree):
         raise _schema_error(err, display)
     return root

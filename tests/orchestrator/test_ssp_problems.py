@@ -213,6 +213,32 @@ def test_billion_laughs_does_nothing_harmful(tmp_path, text):
 def test_compiled_schemas_are_cached():
     assert sspxml._schema("ssd") is sspxml._schema("ssd")
     assert sspxml._schema("ssv") is sspxml._schema("ssv")
+    assert sspxml._fast_schema("ssd") is sspxml._fast_schema("ssd")
+
+
+_ROOT = Path(__file__).resolve().parents[2]
+_INLINE_BAD_REAL = '<ssv:Parameter name="k"><ssv:Real value="two"/></ssv:Parameter>'
+
+
+@pytest.mark.parametrize("mutation", [
+    None,                                                             # as shipped: valid
+    ("</ssd:Elements>", "</ssd:Elements>\n    <ssd:Bogus/>"),           # unknown element
+    ('kind="input"', 'kind="sideways"'),                              # enumeration
+    ('kind="input"', ""),                                             # missing required attribute
+    ('<ssv:Real value="', '<ssv:Real value="x'),                      # inline parameter set: xs:double
+])
+@pytest.mark.parametrize("example", ["b757-pitch-doublet", "car-braking-rail2dof", "maneuver_classical"])
+def test_the_fast_validator_agrees_with_the_reference_schema(tmp_path, example, mutation):
+    # libxml2 only says "valid" (fast path); xmlschema gives the messages: both must judge alike,
+    # the inline ssv:ParameterSet in the SSD's lax slot included
+    text = (_ROOT / "examples" / example / "SystemStructure.ssd").read_text()
+    if mutation is not None:
+        assert mutation[0] in text
+        text = text.replace(mutation[0], mutation[1], 1)
+    tree = sspxml.etree.fromstring(text.encode()).getroottree()
+    reference = next(iter(sspxml._schema("ssd").iter_errors(tree)), None) is None
+    assert sspxml._fast_schema("ssd").validate(tree) is reference
+    assert reference is (mutation is None)
 
 
 # ------------------------------------------------------------------------ errors
