@@ -5,7 +5,9 @@ Inputs (40 Hz): a yaw angular-acceleration doublet of 0.1 rad/s^2 (2.5 s each wa
 square pulse of 1 m/s^2 upward for 5 s, and a surge ramp to step of 0.5 m/s^2 at 3 m/s^2/s.
 The baseline is :class:`~cuesim.models.cueing.NonlinearWashout` with ``alpha`` held at zero
 (``Q_1 = Q_2 = 0``), i.e. the linear optimal algorithm built on the integrated perception
-model, as in the seed. For each input two figures: the responses (the seed's "A/C" input,
+model, as in the seed; the nonlinear one has the weights of the seed's results,
+:meth:`~cuesim.models.cueing.NonlinearParams.section_5_3` (the defaults keep the pitch and
+roll rate onsets with a lower ``alpha_max``). For each input two figures: the responses (the seed's "A/C" input,
 linear and nonlinear command, specific force or angular velocity at the head, displacement or
 tilt), and ``alpha`` with the energy ``E`` (figs. 5.5, 5.7, 5.10, 5.12, 5.15). A last figure
 runs the yaw doublet with every Riccati solver and plots the relative residual each achieves.
@@ -109,7 +111,7 @@ def main(argv=None) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    p = NonlinearParams()
+    p = NonlinearParams.section_5_3()   # the seed's weights (module docstring of nonlinear_design)
     for name, (make_input, duration, mode, ucol, panels) in CASES.items():
         t, u, y = run(p, make_input, duration)
         _, _, y0 = run(linear(p), make_input, duration)

@@ -52,13 +52,19 @@ Formulation, per mode (:func:`design_nonlinear_mode`, cached on the frozen param
   platform motion states, so large perceptual errors and platform motions raise the degree of
   stability (the seed: "as the system states increase in magnitude ... alpha increases").
   The seed prints neither ``Q_1`` nor ``Q_2`` (OCR); ``e`` and ``x_d`` are the quantities its
-  text names. ``alpha_max = 0.12`` in heave as in the seed (reached at onset), ``0.07`` in
-  longitudinal and lateral (not reached by the seed's surge input: ``alpha`` peaks near
-  ``0.063`` and returns to zero, fig. 5.15), ``0.01`` in yaw (reached; a larger limit is
-  admissible but lowers the onset as well, 0.86x at 0.12, where the seed's onsets stay about
-  equal).
+  text names. ``alpha_max = 0.12`` in heave as in the seed (reached at onset), ``0.01`` in yaw
+  (reached; a larger limit is admissible but lowers the onset as well, 0.86x at 0.12, where the
+  seed's onsets stay about equal).
+* longitudinal and lateral come with two weightings. The seed's section 5.3 results
+  (:meth:`NonlinearParams.section_5_3`: ``alpha_max = 0.07``, not reached by the seed's surge
+  input, ``alpha`` peaks near 0.063 and returns to zero, fig. 5.15) cost the pitch and roll
+  rate onset: a pitch manoeuvre's specific-force error drives ``alpha`` to its limit within
+  0.1 s, and the first second of the pitch-rate cue comes out at a quarter of the alpha = 0
+  one (0.0035 against 0.0134 rad/s at 0.2 s into a 0.1 rad/s^2 doublet; correlation with
+  the aircraft's pitch rate 0.86 over that second). The defaults keep the onset
+  (``alpha_max = 0.02``: correlation 0.99) and give 3 % less surge displacement.
 
-Section 5.3 with the default weights, against ``alpha = 0`` (the tests): yaw doublet, negative
+Section 5.3 with :meth:`NonlinearParams.section_5_3`, against ``alpha = 0`` (the tests): yaw doublet, negative
 angular-velocity cue 0.985x, displacement overshoot 0.92x, onset 0.99x; heave pulse, negative
 cue at the end of the pulse 0.93x, peak onset displacement 0.65x; surge ramp to step, specific
 force within 2 % of its peak, peak tilt 1.02x, peak tilt rate 1.07x, peak displacement 0.91x.
@@ -71,7 +77,7 @@ sooner for every weighting tried (the seed's on-line networks lag ``P(alpha)``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -118,6 +124,9 @@ class NonlinearModeWeights(ModeWeights):
 
 
 _TRANS = dict(Q=(1.0, 30.0), Rd=(0.3, 10.0, 1.0, 100.0), R=(1.0, 0.1), noise=(1.0, 4.0 * math.pi))
+_LAW_TRANS = dict(Q1=(0.0, 20.0), Q2=(0.0, 0.4, 0.4, 0.0))   # eq. 5.7 in longitudinal and lateral
+#: alpha_max of longitudinal and lateral for the seed's section 5.3 surge result
+SECTION_5_3_ALPHA_MAX = 0.07
 
 
 @dataclass(frozen=True)
@@ -129,13 +138,14 @@ class NonlinearParams:
     the integrated perception model's optokinetic complement on (the seed's formulation) or
     off (vestibular models alone; the otolith tilt integrator then leaks at ``tilt_leak``
     [rad/s], as in :class:`~.optimal.OptimalParams`).
-    Default weights were tuned here for the seed's section 5.3 behaviour (it prints none).
+    The seed prints no weights: the yaw and heave defaults were tuned here for its section 5.3
+    behaviour; longitudinal and lateral default to a lower ``alpha_max`` that keeps the pitch
+    and roll rate onsets, and :meth:`section_5_3` gives the weights of the seed's surge result
+    (module docstring).
     """
 
-    longitudinal: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, Q1=(0.0, 20.0), Q2=(0.0, 0.4, 0.4, 0.0),
-                                                               alpha_max=0.07)
-    lateral: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, Q1=(0.0, 20.0), Q2=(0.0, 0.4, 0.4, 0.0),
-                                                          alpha_max=0.07)
+    longitudinal: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, **_LAW_TRANS, alpha_max=0.02)
+    lateral: NonlinearModeWeights = NonlinearModeWeights(**_TRANS, **_LAW_TRANS, alpha_max=0.02)
     yaw: NonlinearModeWeights = NonlinearModeWeights(Q=(1.0,), Rd=(0.5,), R=(0.3,), noise=(1.0,), Q1=(20.0,),
                                                      Q2=(5.0,), alpha_max=0.01)
     heave: NonlinearModeWeights = NonlinearModeWeights(Q=(1.0,), Rd=(0.05, 5.0, 1.0), R=(0.1,),
@@ -154,6 +164,14 @@ class NonlinearParams:
     head: tuple = (0.0, 0.0, -1.0)
     platform: str = "hexapod"
     g: float = G
+
+    @classmethod
+    def section_5_3(cls, **changes) -> "NonlinearParams":
+        """The weights of the seed's section 5.3 results (surge displacement 0.91x the linear
+        algorithm's), at the cost of the pitch and roll rate onsets (module docstring)."""
+        base = cls()
+        law = {m: replace(getattr(base, m), alpha_max=SECTION_5_3_ALPHA_MAX) for m in ("longitudinal", "lateral")}
+        return replace(base, **{**law, **changes})
 
     def __post_init__(self):
         normalise_modes(self, NonlinearModeWeights, _SIZES)

@@ -136,7 +136,7 @@ def _surge_ramp_step(t):
 
 @pytest.fixture(scope="module")
 def seed_runs():
-    p = NonlinearParams()
+    p = NonlinearParams.section_5_3()
     out = {}
     for name, fn, T in (("yaw", _yaw_doublet, 25.0), ("heave", lambda: _heave_pulse, 25.0),
                         ("surge", lambda: _surge_ramp_step, 25.0)):
@@ -189,7 +189,7 @@ def test_heave_pulse_smaller_end_cue_and_lower_onset_displacement(seed_runs):
 
 def test_surge_ramp_step_same_force_larger_faster_tilt_smaller_displacement(seed_runs):
     # fig. 5.14/5.15: specific force unchanged, a larger and faster tilt, the displacement about ten
-    # per cent smaller (default weights: 0.91x), alpha back at zero as E converges
+    # per cent smaller (section 5.3 weights: 0.91x), alpha back at zero as E converges
     nl, lin = seed_runs["surge"]
     fx, fx0 = _col(nl, "f_x_sim"), _col(lin, "f_x_sim")
     assert np.abs(fx - fx0).max() < 0.025 * np.abs(fx0).max()                # specific force unchanged
@@ -198,7 +198,7 @@ def test_surge_ramp_step_same_force_larger_faster_tilt_smaller_displacement(seed
     assert 0.85 < _ratio(_col(nl, "x_cmd").max(), _col(lin, "x_cmd").max()) < 0.93           # about 10 % smaller
     assert _col(nl, "theta_cmd")[-1] > 0.5 * 0.5 / G                        # a sustained tilt (fig. 5.13)
     alpha = _col(nl, "alpha_longitudinal")
-    assert alpha.min() >= 0 and 0.03 < alpha.max() <= NonlinearParams().longitudinal.alpha_max
+    assert alpha.min() >= 0 and 0.03 < alpha.max() <= NonlinearParams.section_5_3().longitudinal.alpha_max
     assert alpha[-1] < 1e-2 * alpha.max()                                   # alpha approaches zero
     _energy_returns_to_zero(nl, "longitudinal")
 
@@ -380,3 +380,34 @@ def test_a_non_stabilising_network_solution_is_caught_and_the_command_stays_boun
     assert np.abs(_col(y, "z_cmd")).max() < 1.0
     assert any("heave" in m and "non-stabilising" in m for m in model.messages)
     assert model.failures > 0
+
+
+def _pitch_doublet():
+    # a 0.1 rad/s^2 pitch acceleration doublet with the attitude's specific force (g sin theta)
+    st = {"w": 0.0, "th": 0.0}
+
+    def f(t):
+        a = 0.1 if 1.0 <= t < 3.5 else (-0.1 if 3.5 <= t < 6.0 else 0.0)
+        u = [G * math.sin(st["th"]), 0, -G * math.cos(st["th"]), 0, st["w"], 0, 0, a, 0, 0, st["th"], 0]
+        st["w"] += a * H
+        st["th"] += st["w"] * H
+        return u
+    return f
+
+
+def test_default_weights_keep_the_pitch_rate_onset_the_section_5_3_weights_trade_it():
+    # module docstring: with the section 5.3 weights a pitch manoeuvre drives alpha to its limit at
+    # once and the first second of the pitch-rate cue is a fraction of the alpha = 0 one
+    f = _pitch_doublet()
+    veh = np.array([f(k * H)[4] for k in range(int(3.0 / H))])
+    t = np.arange(len(veh)) * H
+    onset = (t >= 1.0) & (t <= 2.0)
+    cues = {}
+    for name, p in (("default", NonlinearParams()), ("section_5_3", NonlinearParams.section_5_3()),
+                    ("linear", _linear(NonlinearParams()))):
+        y, _ = _run(p, _pitch_doublet(), 3.0)
+        sim = _col(y, "theta_cmd_dot")
+        cues[name] = (np.corrcoef(veh[onset], sim[onset])[0, 1], sim[int(round(1.2 / H))])
+    assert cues["default"][0] > 0.95 and cues["linear"][0] > 0.95
+    assert cues["default"][1] > 0.5 * cues["linear"][1]
+    assert cues["section_5_3"][0] < 0.9 and cues["section_5_3"][1] < 0.5 * cues["linear"][1]
