@@ -148,10 +148,32 @@ long cuesim_format(const double *rows, long n_rows, long width, const long *cols
         const double *row = rows + r * width;
         for (long c = 0; c < n_cols; ++c) {
             double v = row[cols[c]];
-            int len = 0;
-            for (int p = 15; p <= 17; ++p) {
-                len = snprintf(tmp, sizeof tmp, "%.*g", p, v);
-                if (p == 17 || !isfinite(v) || strtod(tmp, NULL) == v) break;
+            int len;
+            if (!isfinite(v)) {
+                len = snprintf(tmp, sizeof tmp, "%.17g", v);
+            } else if (v == floor(v) && fabs(v) < 1e15) {
+                /* integral (a fifth of a typical run's values: flags, counts, zeros): digits by hand,
+                 * as %.15g spells them ("-0" for negative zero) */
+                long long n = (long long)v;
+                char digits[24];
+                int nd = 0;
+                unsigned long long m = n < 0 ? (unsigned long long)(-n) : (unsigned long long)n;
+                do { digits[nd++] = (char)('0' + (int)(m % 10)); m /= 10; } while (m);
+                len = 0;
+                if (n < 0 || (n == 0 && signbit(v))) tmp[len++] = '-';
+                while (nd) tmp[len++] = digits[--nd];
+                tmp[len] = '\0';
+            } else {
+                /* the shortest of 15, 16, 17 digits that reads back: a simulated value mostly
+                 * needs 16 or 17, so 16 first (if 16 digits do not read back, 15 cannot) */
+                len = snprintf(tmp, sizeof tmp, "%.16g", v);
+                if (strtod(tmp, NULL) == v) {
+                    char t15[40];
+                    int l15 = snprintf(t15, sizeof t15, "%.15g", v);
+                    if (strtod(t15, NULL) == v) { memcpy(tmp, t15, (size_t)l15 + 1); len = l15; }
+                } else {
+                    len = snprintf(tmp, sizeof tmp, "%.17g", v);
+                }
             }
             if (used + len + 1 > cap) return -1;
             memcpy(out + used, tmp, (size_t)len);
