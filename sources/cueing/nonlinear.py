@@ -105,8 +105,15 @@ class _Mode:
         """Tables of the step matrix at the solver's nodes (table solver) for step ``h``."""
         self._h = h
         if self.table:
-            # the step matrix at the solver's nodes, interpolated by a cubic spline in alpha
+            # the tables depend on the design, the P(alpha) family and h only: built once per
+            # process (kept on the design, shared read-only: a sweep worker's next run reuses them)
             s = self.solver
+            key = (h, id(s.Ps))
+            cache = self.d.__dict__.setdefault("_step_tables", {})
+            if key in cache:
+                self._fused, self._nn2, self._tshape, _ = cache[key]
+                return
+            # the step matrix at the solver's nodes, interpolated by a cubic spline in alpha
             T = np.array([self.d.step_matrix(self.d.gain(P), h) for P in s.Ps])
             c = CubicSpline(s.alphas, T, axis=0).c * (s.dalpha ** np.arange(3, -1, -1))[:, None, None, None]
             tc = np.moveaxis(c[::-1], 0, 1)                     # (interval, power, rows, columns)
@@ -118,6 +125,8 @@ class _Mode:
             fused[:, :4, nn2:] = tc.reshape(k, 4, -1)
             self._fused = fused
             self._nn2, self._tshape = nn2, T.shape[1:]
+            # the last slot: the batched step's inner-product polynomials (_TableBatch), on demand
+            cache[key] = [fused, nn2, T.shape[1:], None]
 
     def _solve(self, a: float) -> None:
         sol = self.solver.solve(a)
@@ -310,7 +319,10 @@ class _TableBatch:
             n2 = md.solver.Ps.shape[1] ** 2
             assert f.shape[0] == K
             tT.append(np.ascontiguousarray(f[:, :4, 2 * n2:]).reshape(-1))
-            tS.append(self._gram_polynomials(f[:, :4, :n2], f[:, :, n2:2 * n2], D).reshape(-1))
+            entry = md.d._step_tables[(h, id(md.solver.Ps))]
+            if entry[3] is None:   # cached beside the mode's step tables
+                entry[3] = self._gram_polynomials(f[:, :4, :n2], f[:, :, n2:2 * n2], D).reshape(-1)
+            tS.append(entry[3])
         self.tT, self.tS = np.concatenate(tT), np.concatenate(tS)
         self._h = h
         self._fresh_flag[0] = 1.0
