@@ -111,7 +111,8 @@ class _Mode:
             key = (h, id(s.Ps))
             cache = self.d.__dict__.setdefault("_step_tables", {})
             if key in cache:
-                self._fused, self._nn2, self._tshape, _ = cache[key]
+                self.tables = cache[key]
+                self._fused, self._nn2, self._tshape, _ = self.tables
                 return
             # the step matrix at the solver's nodes, interpolated by a cubic spline in alpha
             T = np.array([self.d.step_matrix(self.d.gain(P), h) for P in s.Ps])
@@ -126,7 +127,7 @@ class _Mode:
             self._fused = fused
             self._nn2, self._tshape = nn2, T.shape[1:]
             # the last slot: the batched step's inner-product polynomials (_TableBatch), on demand
-            cache[key] = [fused, nn2, T.shape[1:], None]
+            self.tables = cache[key] = [fused, nn2, T.shape[1:], None]
 
     def _solve(self, a: float) -> None:
         sol = self.solver.solve(a)
@@ -238,6 +239,7 @@ class _TableBatch:
         amax = [md.alpha_max if md.active else 0.0 for md in modes]
         inv = [1.0 / md.solver.dalpha if md.solver.alpha_max > 0 else 0.0 for md in modes]
         self.K = [len(md.solver.alphas) - 1 for md in modes]
+        # (the C step's copy of RiccatiProblem.relative needs its norms)
         consts = [(a, i, K - 1, p._nR, p._nA, math.sqrt(p.n), p._nS) for a, i, K, p in zip(amax, inv, self.K, problems)]
         self._consts = consts
         # the state: z, diagnostics (4 per mode), stats (3), has_stats, fresh, scratch, T_i (rc_i^2 each)
@@ -319,7 +321,7 @@ class _TableBatch:
             n2 = md.solver.Ps.shape[1] ** 2
             assert f.shape[0] == K
             tT.append(np.ascontiguousarray(f[:, :4, 2 * n2:]).reshape(-1))
-            entry = md.d._step_tables[(h, id(md.solver.Ps))]
+            entry = md.tables
             if entry[3] is None:   # cached beside the mode's step tables
                 entry[3] = self._gram_polynomials(f[:, :4, :n2], f[:, :, n2:2 * n2], D).reshape(-1)
             tS.append(entry[3])
@@ -345,7 +347,7 @@ class _TableBatch:
         for i, md in enumerate(self.modes):
             zo, nr, m, rc = self.zoff[i], self.nr[i], self.m[i], self.rc[i]
             zi = z[zo:zo + nr + 2 * m]
-            amax, inv, last, nR, nA, rn, nS = self._consts[i]
+            amax, inv, last = self._consts[i][:3]
             ai = min(max(float(zi @ (md.W @ zi)), 0.0), amax)
             prev = float(diag[4 * i])
             if ai != prev or fresh:
@@ -358,9 +360,7 @@ class _TableBatch:
                 gg, gp, pp = np.dot(pw, self.tS[s0:s0 + (D + 1) * 3].reshape(D + 1, 3)).tolist()
                 gg = max(gg, 0.0)
                 energy = (warm_start_energy(tuple(self._stats[i]), ai - prev) if self._has[i] else 0.0)
-                nP = math.sqrt(pp) if pp > 0.0 else 0.0
-                den = nR + 2.0 * (nA + ai * rn) * nP + nS * pp
-                diag[4 * i:4 * i + 3] = (ai, energy, math.sqrt(gg) / den if den > 0 else 0.0)
+                diag[4 * i:4 * i + 3] = (ai, energy, md.d.problem.relative(gg, pp, ai))
                 self._stats[i] = (gg, gp, pp)
                 self._has[i] = 1.0
             else:
